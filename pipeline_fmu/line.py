@@ -89,7 +89,8 @@ def build_line(scene: Scene, bodies: int | None = None) -> LineModel:
     if bodies is not None:
         if int(bodies) < 1:
             raise ValueError(f"bodies must be >= 1, got {bodies}")
-        scene = dataclasses.replace(scene, discretisation=Discretisation(bodies=int(bodies)))
+        scene = dataclasses.replace(scene, discretisation=dataclasses.replace(
+            scene.discretisation, bodies=int(bodies), max_body_length=None))
     counts = body_counts(scene)
     L, props, mass, wsub, D, cdn, cdt, ca, sec = ([] for _ in range(9))
     env = scene.environment

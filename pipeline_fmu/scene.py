@@ -127,10 +127,26 @@ class PointLoad:
     moment: tuple[float, float, float] = (0.0, 0.0, 0.0)  # N.m, global
 
 
+GRADINGS = ("uniform", "curvature")
+PLANAR_MODES = ("auto", "on", "off")
+
+
 @dataclass(frozen=True)
 class Discretisation:
+    """How the line is cut into bodies, from ``[discretisation]``.
+
+    ``grading``: "uniform" (equal bodies per section) or "curvature" (short bodies where
+    the static line bends, long ones in between; see :mod:`pipeline_fmu.grading`), with
+    ``min_body_length`` [m] as the shortest body it may make. ``planar``: solve 3 degrees
+    of freedom per node instead of 6 when the scene lies in one vertical plane: "auto"
+    (when the scene and the motion are planar), "on" (required: a scene or motion that is
+    not planar is an error) or "off"."""
+
     bodies: int | None = None  # total number of bodies, or
     max_body_length: float | None = None  # m
+    grading: str = "uniform"  # one of GRADINGS
+    min_body_length: float | None = None  # m, curvature grading only
+    planar: str = "auto"  # one of PLANAR_MODES
 
 
 @dataclass(frozen=True)
@@ -255,7 +271,7 @@ ALLOWED_KEYS: dict[str, tuple[str, ...]] = {
     "line.sections[]": SECTION_COMMON_KEYS + GEOMETRY_KEYS + DIRECT_KEYS,
     "end": ("type", "position", "axis", "stiffness", "tension"),
     "point_loads[]": ("node", "force", "moment"),
-    "discretisation": ("bodies", "max_body_length"),
+    "discretisation": ("bodies", "max_body_length", "grading", "min_body_length", "planar"),
     "statics": ("start", "increments", "force_tolerance", "displacement_tolerance",
                 "max_iterations", "cutbacks"),
     "waves": ("type",) + REGULAR_WAVE_KEYS + JONSWAP_WAVE_KEYS + ("direction",),
@@ -596,10 +612,22 @@ def _discretisation(t: _Table | None) -> Discretisation:
     if t.has("bodies") and t.has("max_body_length"):
         t.fail("max_body_length", t.data["max_body_length"],
                "give exactly one of bodies or max_body_length, not both")
+    grading = t.choice("grading", GRADINGS, default="uniform")
+    min_len = t.number("min_body_length", rule="positive") if t.has("min_body_length") \
+        else None
+    if min_len is not None and grading != "curvature":
+        t.fail("min_body_length", min_len, "only allowed with grading = 'curvature'")
+    planar_value = t.get("planar", "auto")
+    if isinstance(planar_value, bool):  # planar = true / false reads as on / off
+        planar = "on" if planar_value else "off"
+    else:
+        planar = t.choice("planar", PLANAR_MODES, default="auto")
+    extra = dict(grading=grading, min_body_length=min_len, planar=planar)
     if t.has("bodies"):
-        return Discretisation(bodies=t.integer("bodies", minimum=1))
+        return Discretisation(bodies=t.integer("bodies", minimum=1), **extra)
     if t.has("max_body_length"):
-        return Discretisation(max_body_length=t.number("max_body_length", rule="positive"))
+        return Discretisation(max_body_length=t.number("max_body_length", rule="positive"),
+                              **extra)
     raise SceneError(t.file, t.path, t.data, "give exactly one of bodies or max_body_length")
 
 
@@ -945,6 +973,12 @@ def scene_to_dict(scene: Scene) -> dict:
                              if disc.max_body_length is not None
                              else {"bodies": int(disc.bodies if disc.bodies is not None
                                                  else DEFAULT_BODIES)})
+    if disc.grading != "uniform":
+        out["discretisation"]["grading"] = disc.grading
+    if disc.min_body_length is not None:
+        out["discretisation"]["min_body_length"] = float(disc.min_body_length)
+    if disc.planar != "auto":
+        out["discretisation"]["planar"] = disc.planar
     out["statics"] = {"start": st.start, "increments": int(st.increments),
                       "force_tolerance": float(st.force_tolerance),
                       "displacement_tolerance": float(st.displacement_tolerance),
