@@ -765,6 +765,17 @@ def _check_scene(scene: Scene, file: str | None) -> None:
     _check_reach(scene, file)
     _check_discretisation(scene, file)
     _check_point_loads(scene, file)
+    _check_planar(scene, file)
+
+
+def _check_planar(scene: Scene, file: str | None) -> None:
+    """planar = "on" needs a planar scene (pipeline_fmu.plane.scene_plane)."""
+    if scene.discretisation.planar == "on":
+        from .plane import scene_plane_reason  # plane.py builds on the scene types
+        normal, why = scene_plane_reason(scene)
+        if normal is None:
+            raise SceneError(file, "discretisation.planar", "on",
+                             f"the scene is not planar: {why}")
 
 
 def _check_seabed(scene: Scene, file: str | None) -> None:

@@ -22,6 +22,7 @@ from .dynamics import DynamicModel, DynamicOptions, MotionState
 from .integrators import EndTarget, StepFailure, StepInfo, make_integrator
 from .line import build_line
 from .motion import TopMotion, TopState
+from .plane import planar_solver, pose_off_plane
 from .results import StaticResult, atomic_write_bytes, atomic_write_text
 from .scene import Scene
 from .statics import solve_statics
@@ -42,11 +43,19 @@ class Simulation:
     def __init__(self, scene: Scene, bodies: int | None = None, integrator: str | None = None,
                  dt: float | None = None, rho_inf: float | None = None,
                  solver: str = "riccati", quadratic_velocity_terms: bool | None = None,
-                 statics: StaticResult | None = None, vessel_attitude=(0.0, 0.0, 0.0)):
+                 statics: StaticResult | None = None, vessel_attitude=(0.0, 0.0, 0.0),
+                 planar: str | None = None, motion: TopMotion | None = None):
         dyn_set = scene.dynamics
         self.scene = scene
         self.model = build_line(scene, bodies)
-        self.statics = statics if statics is not None else solve_statics(scene, bodies=bodies)
+        # planar reduction (pipeline_fmu.plane): 3 unknowns per node when the scene (and
+        # ``motion``, if given) is planar; ``planar`` overrides discretisation.planar
+        self.planar_mode = scene.discretisation.planar if planar is None else planar
+        self._solver_name = solver
+        self.solver, self.plane_normal = planar_solver(scene, solver, self.planar_mode, motion)
+        self.planar = self.plane_normal is not None
+        self.statics = statics if statics is not None else solve_statics(
+            scene, bodies=bodies, planar=self.planar_mode)
         if self.statics.positions.shape[0] != self.model.n_bodies + 1:
             raise ValueError("the static result does not match the discretisation")
         options = DynamicOptions(
@@ -56,7 +65,6 @@ class Simulation:
             rayleigh_mass=dyn_set.rayleigh_mass, rayleigh_stiffness=dyn_set.rayleigh_stiffness)
         waves = scene.wave_field() if scene.waves is not None else None
         self.dyn = DynamicModel(self.model, options, waves)
-        self.solver = get_solver(solver)
         self.integrator_name = integrator or dyn_set.integrator
         settings = {}
         if self.integrator_name == "generalized-alpha":
@@ -130,6 +138,8 @@ class Simulation:
                 and np.all(np.isfinite(target.R)) and np.all(np.isfinite(target.angular_velocity))
                 and (target.tension is None or np.isfinite(target.tension))):
             raise StepFailure("non-finite top-end motion or tensioner force")
+        if self.planar:
+            self._check_planar(target)
         new, info = self.integrator.step(self.state, dt, target, self._bottom)
         new.t = t + dt
         self.state = new
@@ -140,6 +150,22 @@ class Simulation:
         self._top_now = target.position
         self.last_info = info
         return info
+
+    def _check_planar(self, target: EndTarget) -> None:
+        """A top target off the plane: StepFailure when planar = 'on'; under 'auto' the
+        simulation continues in 3-D from here (its state is planar, so exactly
+        representable)."""
+        why = pose_off_plane(self.plane_normal, self._top_r0, target.position,
+                             target.velocity, target.angular_velocity, target.R_rel,
+                             self.model.length)
+        if not why:
+            return
+        if self.planar_mode == "on":
+            raise StepFailure(f"planar = 'on' but the top end leaves the plane at t = "
+                              f"{self.state.t:.6g} s: {why}")
+        self.solver = get_solver(self._solver_name)
+        self.integrator.solver = self.solver
+        self.planar = False
 
     # -- accessors -----------------------------------------------------------------------
     @property
@@ -296,7 +322,7 @@ def simulate(scene: Scene, motion: TopMotion, duration: float, dt: float | None 
     sim = Simulation(scene, bodies=bodies, integrator=integrator, dt=dt, rho_inf=rho_inf,
                      solver=solver, quadratic_velocity_terms=quadratic_velocity_terms,
                      statics=statics,
-                     vessel_attitude=tuple(motion.attitude[0]))
+                     vessel_attitude=tuple(motion.attitude[0]), motion=motion)
     t0 = float(motion.time[0])
     sim.state.t = t0
     sim.check_start(motion.at(t0))

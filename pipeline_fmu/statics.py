@@ -19,10 +19,11 @@ import numpy as np
 from .chain import (Configuration, StaticTerms, force_scale, free_residual, line_outputs,
                     newton_system, residual_norm, static_terms, touchdown_arc_length)
 from .line import LineModel, build_line
+from .plane import planar_solver
 from .results import StaticResult
 from .scene import Scene
 from .start import Start, start_configuration
-from .tmm import LinearSolver, get_solver
+from .tmm import LinearSolver
 
 
 class StaticsConvergenceError(RuntimeError):
@@ -235,14 +236,17 @@ def equilibrium_result(model: LineModel, cfg: Configuration, terms: StaticTerms,
 
 def solve_statics(scene: Scene, bodies: int | None = None, init: str | None = None,
                   increments: int | None = None, solver: str | LinearSolver = "riccati",
-                  record_increments: bool = False, cutbacks: int | None = None) -> StaticResult:
+                  record_increments: bool = False, cutbacks: int | None = None,
+                  planar: str | None = None) -> StaticResult:
     """Static equilibrium of ``scene``.
 
     ``bodies`` overrides the discretisation, ``init`` the start ('catenary' or 'straight'),
     ``increments`` the number of equal load increments and ``cutbacks`` how many times a
     failing increment may be halved (scene defaults otherwise); ``solver`` picks the linear
-    solver ('riccati', 'classic', 'banded', 'sparse'). Raises :class:`StaticsConvergenceError`
-    with the residual history when Newton fails.
+    solver ('riccati', 'classic', 'banded', 'sparse'); ``planar`` ('auto', 'on', 'off';
+    None = the scene's ``discretisation.planar``) whether a planar scene is solved with 3
+    unknowns per node (:mod:`pipeline_fmu.plane`; the result's ``planar`` says which).
+    Raises :class:`StaticsConvergenceError` with the residual history when Newton fails.
     """
     t0 = time.perf_counter()
     model = build_line(scene, bodies)
@@ -254,11 +258,12 @@ def solve_statics(scene: Scene, bodies: int | None = None, init: str | None = No
         max_cutbacks=int(cutbacks if cutbacks is not None else st.cutbacks))
     if settings.increments < 1:
         raise ValueError(f"increments must be >= 1, got {settings.increments}")
-    lin = get_solver(solver)
+    lin, normal = planar_solver(scene, solver, planar)
     start = start_configuration(model, init or st.start)
     cfg, terms, iters, history, cuts, snaps = newton(model, start, settings, lin,
                                                      record_increments)
     res = equilibrium_result(model, cfg, terms, start, lin.name, iters, history, snaps,
                              time.perf_counter() - t0)
     res.cutbacks = cuts
+    res.planar = normal is not None  # 3 unknowns per node (pipeline_fmu.plane)
     return res

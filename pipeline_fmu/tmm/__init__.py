@@ -2,12 +2,16 @@
 
     from pipeline_fmu.tmm import solve_chain
     sol = solve_chain(system, method="riccati")   # or "classic", "banded", "sparse"
+
+A planar system (one vertical plane of normal n) can also be solved with 3 unknowns per
+node: ``PlanarTMM(n).solve(system)`` (tmm/planar.py; chosen by pipeline_fmu.plane).
 """
 from __future__ import annotations
 
 from .banded import BandedLU, SparseLU
 from .base import ChainSolution, ChainSystem, LinearSolver, LossOfAccuracyError
 from .classic import ClassicTMM
+from .planar import NotPlanarError, PlanarTMM
 from .riccati import RiccatiTMM
 
 SOLVERS: dict[str, type[LinearSolver]] = {
@@ -32,5 +36,6 @@ def solve_chain(system: ChainSystem, method: str | LinearSolver = "riccati") -> 
 
 
 __all__ = ["ChainSystem", "ChainSolution", "LinearSolver", "LossOfAccuracyError",
-           "RiccatiTMM", "ClassicTMM", "BandedLU", "SparseLU", "SOLVERS", "get_solver",
+           "RiccatiTMM", "ClassicTMM", "BandedLU", "SparseLU", "PlanarTMM", "NotPlanarError",
+           "SOLVERS", "get_solver",
            "solve_chain"]

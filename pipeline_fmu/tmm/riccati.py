@@ -19,9 +19,11 @@ from .base import ChainSolution, ChainSystem, LinearSolver
 @njit(cache=True)
 def top_parametrisation(E0, fix0, val0, S0, s0):
     """Node-0 state as affine in 6 unknowns u (free motion components and the reactions of
-    the prescribed ones): x_0 = Hx u + hx, F_0 = HF u + hF."""
+    the prescribed ones): x_0 = Hx u + hx, F_0 = HF u + hF. Size-generic: n = 6 degrees of
+    freedom per node, or 3 for the planar reduction (tmm/planar.py)."""
+    n = E0.shape[0]
     Pp = np.diag(fix0.astype(np.float64))
-    Pf = np.eye(6) - Pp
+    Pf = np.eye(n) - Pp
     Hx = E0 @ Pf
     hx = E0 @ (Pp @ val0)
     HF = E0 @ Pp - S0 @ Hx
@@ -33,11 +35,12 @@ def top_parametrisation(E0, fix0, val0, S0, s0):
 def end_solve(EN, fixN, valN, Sig, e):
     """Bottom condition  Sigma x_N + e + reaction = 0, reaction only in prescribed local
     components; returns x_N (global)."""
+    n = EN.shape[0]
     G = EN.T @ Sig @ EN
     h = EN.T @ e
-    A = np.zeros((6, 6))
-    b = np.zeros(6)
-    for c in range(6):
+    A = np.zeros((n, n))
+    b = np.zeros(n)
+    for c in range(n):
         if fixN[c]:
             A[c, c] = 1.0
             b[c] = valN[c]
@@ -49,34 +52,37 @@ def end_solve(EN, fixN, valN, Sig, e):
 
 @njit(cache=True)
 def riccati_kernel(Kb, rb, Sn, sn, E0, fix0, val0, EN, fixN, valN):
+    """Riccati sweep and back substitution; n = Sn.shape[1] unknowns per node (6, or 3 for
+    the planar reduction), Kb (N,2n,2n), rb (N,2n). Returns x (N+1,n)."""
     nb = Kb.shape[0]
-    Ms = np.empty((nb, 6, 6))
-    ms = np.empty((nb, 6))
+    n = Sn.shape[1]
+    Ms = np.empty((nb, n, n))
+    ms = np.empty((nb, n))
     Hx, hx, HF, hF = top_parametrisation(E0, fix0, val0, Sn[0], sn[0])
-    Sig = np.zeros((6, 6))
-    e = np.zeros(6)
+    Sig = np.zeros((n, n))
+    e = np.zeros(n)
     for k in range(nb):
-        A = Kb[k, :6, :6]
-        B = Kb[k, :6, 6:]
-        C = Kb[k, 6:, :6]
-        D = Kb[k, 6:, 6:]
+        A = Kb[k, :n, :n]
+        B = Kb[k, :n, n:]
+        C = Kb[k, n:, :n]
+        D = Kb[k, n:, n:]
         if k > 0:
-            Hx = np.eye(6)
-            hx = np.zeros(6)
+            Hx = np.eye(n)
+            hx = np.zeros(n)
             HF = Sig
             hF = e
         W = HF - A @ Hx
-        rhs = np.empty((6, 7))
-        rhs[:, :6] = B
-        rhs[:, 6] = A @ hx - hF - rb[k, :6]
+        rhs = np.empty((n, n + 1))
+        rhs[:, :n] = B
+        rhs[:, n] = A @ hx - hF - rb[k, :n]
         sol = np.linalg.solve(W, rhs)
-        Mk = Hx @ sol[:, :6]
-        mk = Hx @ sol[:, 6] + hx
+        Mk = Hx @ sol[:, :n]
+        mk = Hx @ sol[:, n] + hx
         Ms[k] = Mk
         ms[k] = mk
         Sig = -(C @ Mk + D + Sn[k + 1])
-        e = sn[k + 1] + rb[k, 6:] - C @ mk
-    x = np.empty((nb + 1, 6))
+        e = sn[k + 1] + rb[k, n:] - C @ mk
+    x = np.empty((nb + 1, n))
     x[nb] = end_solve(EN, fixN, valN, Sig, e)
     for k in range(nb - 1, -1, -1):
         x[k] = Ms[k] @ x[k + 1] + ms[k]
