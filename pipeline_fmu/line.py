@@ -2,6 +2,8 @@
 
 This is the model layer between the scene (what the user wrote) and the solvers: it holds
 no state of motion, only properties. Body k joins nodes k and k+1; node 0 is the top.
+Body lengths may differ (``[discretisation] grading = "curvature"``, see
+:mod:`pipeline_fmu.grading`); every solver works per body, so nothing else changes.
 """
 from __future__ import annotations
 
@@ -11,7 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .ends import EndCondition, end_condition
-from .scene import Discretisation, Scene, body_counts
+from .grading import grade
+from .scene import Scene
 
 
 @dataclass(frozen=True)
@@ -26,12 +29,13 @@ class LineModel:
     cdt: np.ndarray
     ca: np.ndarray
     section: np.ndarray  # (N,) section index of each body
-    node_diameter: np.ndarray  # (N+1,) mean diameter of the adjacent bodies [m]
+    node_diameter: np.ndarray  # (N+1,) length-weighted mean diameter of the adjacent bodies [m]
     node_length: np.ndarray  # (N+1,) tributary length [m]
     point_loads: np.ndarray  # (N+1,6) dead point loads [N, N.m, global]
     top: EndCondition
     bottom: EndCondition
     e2_hint: np.ndarray  # (3,) reference for the second axis of node frames
+    grading_note: str = ""  # why a curvature grading fell back to uniform bodies ("" if not)
 
     @property
     def n_bodies(self) -> int:
@@ -85,18 +89,26 @@ def plane_normal(scene: Scene) -> np.ndarray:
 
 
 def build_line(scene: Scene, bodies: int | None = None) -> LineModel:
-    """Discretise ``scene`` (``bodies`` overrides the scene's discretisation)."""
+    """Discretise ``scene`` into bodies.
+
+    ``bodies`` overrides the scene's body count (it replaces ``bodies`` or
+    ``max_body_length`` and keeps the grading: a curvature-graded scene stays graded).
+    Body lengths come from :func:`pipeline_fmu.grading.grade`: equal per section, or graded
+    by the static curvature. Point loads keep their node index semantics (node i, negative
+    from the bottom), so grading moves where an index falls along the line: a load meant
+    for a place should be given at the node whose ``s`` is there.
+    """
     if bodies is not None:
         if int(bodies) < 1:
             raise ValueError(f"bodies must be >= 1, got {bodies}")
         scene = dataclasses.replace(scene, discretisation=dataclasses.replace(
             scene.discretisation, bodies=int(bodies), max_body_length=None))
-    counts = body_counts(scene)
+    grading = grade(scene)
     L, props, mass, wsub, D, cdn, cdt, ca, sec = ([] for _ in range(9))
     env = scene.environment
-    for i, (section, n) in enumerate(zip(scene.sections, counts)):
-        h = section.length / n
-        for _ in range(n):
+    for i, (section, lengths) in enumerate(zip(scene.sections, grading.lengths)):
+        for h in lengths:
+            h = float(h)
             L.append(h)
             props.append((h, section.EA, section.EI, section.EI, section.GJ))
             mass.append(section.mass_per_length)
@@ -109,14 +121,15 @@ def build_line(scene: Scene, bodies: int | None = None) -> LineModel:
     L = np.asarray(L)
     D = np.asarray(D)
     s = np.concatenate([[0.0], np.cumsum(L)])
+    # tributary length and diameter of a node: half of each adjacent body, so that a
+    # per-length load k D p on the node integrates the two half bodies it stands for
     node_len = np.zeros(len(L) + 1)
     node_len[:-1] += 0.5 * L
     node_len[1:] += 0.5 * L
-    node_D = np.zeros(len(L) + 1)
-    node_D[:-1] += 0.5 * D
-    node_D[1:] += 0.5 * D
-    node_D[0] = D[0]
-    node_D[-1] = D[-1]
+    node_DL = np.zeros(len(L) + 1)
+    node_DL[:-1] += 0.5 * D * L
+    node_DL[1:] += 0.5 * D * L
+    node_D = node_DL / node_len
     pl = np.zeros((len(L) + 1, 6))
     for load in scene.point_loads:
         pl[load.node, :3] += load.force
@@ -128,5 +141,5 @@ def build_line(scene: Scene, bodies: int | None = None) -> LineModel:
         cdn=arr(cdn), cdt=arr(cdt), ca=arr(ca), section=np.asarray(sec),
         node_diameter=node_D, node_length=node_len, point_loads=pl,
         top=end_condition(scene.top, True, hint), bottom=end_condition(scene.bottom, False, hint),
-        e2_hint=hint,
+        e2_hint=hint, grading_note=grading.note,
     )

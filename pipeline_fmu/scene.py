@@ -727,6 +727,21 @@ def _distribute(total: int, lengths: list[float]) -> list[int]:
 def body_counts(scene: Scene) -> list[int]:
     """Number of bodies in each section, top section first.
 
+    ``grading = "uniform"``: see :func:`body_counts_uniform`. ``grading = "curvature"``: the
+    counts of the graded bodies (:func:`pipeline_fmu.grading.grade`): the same ``bodies``
+    total (or ``max_body_length`` bound), distributed by the curvature monitor instead of
+    by length. Raises :class:`SceneError` for a discretisation that cannot be met.
+    """
+    if scene.discretisation.grading == "curvature":
+        from .grading import grade  # grading builds on the scene types: import late
+
+        return grade(scene).counts
+    return body_counts_uniform(scene)
+
+
+def body_counts_uniform(scene: Scene) -> list[int]:
+    """Number of equal bodies in each section, top section first.
+
     ``discretisation.bodies``: distributed over sections proportional to length (at least
     one each, largest remainder, sum = bodies), then each count is raised so the section's
     body length is <= its own ``max_body_length`` (if given). ``discretisation.max_body_length``:
