@@ -35,7 +35,9 @@ What it does (one process, both codes):
    run within 1 % is profiled with cProfile and the hot spots printed.
 5. Cost per time step against the number of bodies (10 ... 10,000; dt 0.1 s; median over a
    few steps after one untimed step), log-log least-squares slope over N >= 100, target
-   <= 1.15.
+   <= 1.15: examples/bench_scaling.py's dynamics_scaling (shared code; CPU time, the wall
+   time is in the CSV too). bench_scaling.py also does the statics and the real-time
+   factor; the secant-velocity MoorDyn driver is pipeline_fmu.peer_moordyn.secant_driver.
 
 Outputs: examples/results/bench_dynamics.csv (one row per run), examples/results/
 bench_dynamics_scaling.csv, examples/figures/bench_dynamics.png (error vs wall time,
@@ -86,7 +88,8 @@ except ImportError:  # run from a checkout without installing
 
 from pipeline_fmu.integrators import StepFailure  # noqa: E402
 from pipeline_fmu.motion import load_motion  # noqa: E402
-from pipeline_fmu.peer_moordyn import moordyn_available, run_moordyn  # noqa: E402
+from pipeline_fmu.peer_moordyn import (moordyn_available, run_moordyn,  # noqa: E402
+                                       secant_driver)
 from pipeline_fmu.scene import load_scene  # noqa: E402
 from pipeline_fmu.simulation import Simulation, simulate  # noqa: E402
 from pipeline_fmu.statics import solve_statics  # noqa: E402
@@ -137,26 +140,6 @@ def high_frequency(t: np.ndarray, tension: np.ndarray) -> float:
     A = np.column_stack(cols)
     c, *_ = np.linalg.lstsq(A, ys, rcond=None)
     return float(np.max(np.abs(ys - A @ c)))
-
-
-def secant_driver(motion, h: float, duration: float):
-    """The coupled-point driver for MoorDyn: t -> (x(t), (x(t + h) - x(t)) / h) from a
-    table precomputed at the coupling times k h (no interpolation cost inside the timed
-    loop). MoorDyn's Step moves the point as x + v (tau - t) over [t, t + h]; with the
-    secant velocity it lands exactly on x(t + h). With the motion's own velocity (what
-    ``run_moordyn(scene, motion, ...)`` does) the point ends each Step 0.5 a h^2 off and
-    jumps back at the next: ~1 mm at h = 0.05 s, against a top-segment stiffness
-    EA / l ~ 1.8e8 N/m, and the sampled top tension loses a few % of its dynamic range."""
-    n = int(math.ceil(duration / h - 1e-9)) + 1
-    times = np.minimum(h * np.arange(n + 1), motion.time[-1])
-    x = np.asarray(motion.sample(times).position, float)
-    v = np.diff(x, axis=0) / h
-    v = np.vstack([v, v[-1:]])
-
-    def f(t: float):
-        k = min(int(round(t / h)), n)
-        return x[k], v[k]
-    return f
 
 
 def pct(x: float, ref: float) -> float:
@@ -446,53 +429,18 @@ def profile_run(scene, motion, duration, bodies, dt) -> None:
 
 
 def scaling(scene, motion, n_list, dt=0.1):
-    rows = []
-    log(f"\n5. Cost per time step vs bodies (dt {dt} s, from rest, heave; median of the timed "
-        f"steps after one untimed step)")
-    head = f"{'bodies':>7} {'steps':>5} {'ms/step':>10} {'us/step/body':>12} {'newton':>6}"
-    log(head)
-    log("-" * len(head))
-    for n in n_list:
-        try:
-            st = statics_for(scene, n)
-        except Exception as exc:
-            log(f"{n:>7d}  statics failed, skipped: {str(exc)[:110]}")
-            continue
-        sim = Simulation(scene, bodies=n, dt=dt, statics=st)
-        timed = 2 if n >= 10000 else (3 if n >= 2000 else 6)
-        t, per, its = 0.0, [], []
-        for k in range(timed + 1):
-            tgt = motion.at(t + dt)
-            a = time.perf_counter()
-            try:
-                info = sim.step(t, dt, tgt)
-            except StepFailure as exc:
-                log(f"{n:>7d}  step {k + 1} failed: {str(exc)[:110]}")
-                break
-            el = time.perf_counter() - a
-            t += dt
-            if k > 0:
-                per.append(el)
-                its.append(info.newton_iterations)
-        if not per:
-            continue
-        ms = 1e3 * statistics.median(per)
-        rows.append(dict(bodies=n, steps=timed, ms_per_step=ms, newton=float(np.mean(its)),
-                         us_per_body=1e3 * ms / n))
-        log(f"{n:>7d} {timed:>5d} {ms:>10.2f} {1e3 * ms / n:>12.1f} {np.mean(its):>6.2f}")
-    big = [r for r in rows if r["bodies"] >= 100]
-    slope = math.nan
-    if len(big) >= 2:
-        x = np.log([r["bodies"] for r in big])
-        y = np.log([r["ms_per_step"] for r in big])
-        slope = float(np.polyfit(x, y, 1)[0])
-        # per Newton iteration too (the iteration count can drift with N)
-        y2 = np.log([r["ms_per_step"] / max(r["newton"], 1e-9) for r in big])
-        slope_it = float(np.polyfit(x, y2, 1)[0])
-        log(f"log-log slope (least squares, N >= 100): {slope:.3f} per step, {slope_it:.3f} "
-            f"per Newton iteration; target <= {TARGET_SLOPE}: "
-            f"{'PASS' if slope <= TARGET_SLOPE else 'FAIL'}")
-    return rows, slope
+    """Part 5, cost per time step against bodies: examples/bench_scaling.py's
+    :func:`dynamics_scaling` (shared; it also reports CPU time). Returns (rows, slope),
+    the slope from the CPU time over N >= 100."""
+    sys.path.insert(0, str(HERE))
+    from bench_scaling import dynamics_scaling
+
+    log("\n5. Cost per time step vs bodies (examples/bench_scaling.py)")
+    rows, cpu_slope, _wall_slope = dynamics_scaling(scene, motion, n_list, dt)
+    out = [dict(bodies=r["bodies"], steps=r["repeats"], ms_per_step=r["cpu_ms"],
+                wall_ms=r["wall_ms"], newton=r["newton"], us_per_body=1e3 * r["cpu_ms"] / r["bodies"])
+           for r in rows if r["status"] == "ok"]
+    return out, cpu_slope
 
 
 def target_section(conv_rows, grid, md, ref_peak, ref_min):
@@ -634,10 +582,11 @@ def write_scaling_csv(rows, path: Path, slope: float, header_note: str) -> None:
         fh.write(f"# {header_note}; log-log slope (N >= 100) = {slope:.4f}\n")
         w = csv.writer(fh)
         w.writerow(["bodies", "timed_steps", "ms_per_step", "us_per_step_per_body",
-                    "newton_iterations_per_step"])
-        for r in rows:
+                    "newton_iterations_per_step", "wall_ms_per_step"])
+        for r in rows:  # ms_per_step: CPU time (process_time); wall_ms_per_step: wall time
             w.writerow([r["bodies"], r["steps"], f"{r['ms_per_step']:.6g}",
-                        f"{r['us_per_body']:.6g}", f"{r['newton']:.3g}"])
+                        f"{r['us_per_body']:.6g}", f"{r['newton']:.3g}",
+                        f"{r.get('wall_ms', math.nan):.6g}"])
 
 
 def plot_accuracy(rows: list[dict], path: Path, title: str) -> None:
@@ -722,7 +671,7 @@ def plot_scaling(rows, slope: float, path: Path, title: str) -> None:
     n = np.array([r["bodies"] for r in rows], float)
     ms = np.array([r["ms_per_step"] for r in rows])
     fig, ax = plt.subplots(figsize=(6.5, 5))
-    ax.loglog(n, ms, "o-", label="ours, median per step (dt 0.1 s)")
+    ax.loglog(n, ms, "o-", label="ours, median CPU time per step (dt 0.1 s)")
     big = n >= 100
     if big.sum() >= 2:
         c = np.polyfit(np.log(n[big]), np.log(ms[big]), 1)
@@ -731,7 +680,7 @@ def plot_scaling(rows, slope: float, path: Path, title: str) -> None:
                   label=f"fit N >= 100: slope {slope:.3f}")
         ax.loglog(xx, ms[big][0] * xx / xx[0], ":", color="grey", label="slope 1")
     ax.set_xlabel("bodies N")
-    ax.set_ylabel("wall time per time step [ms]")
+    ax.set_ylabel("CPU time per time step [ms]")
     ax.set_title(title, fontsize=9)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend()

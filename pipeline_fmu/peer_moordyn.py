@@ -275,9 +275,16 @@ def _guarded(move):
 
 
 def _simulate(moordyn, path: Path, move, n_out: int, dt_out: float, duration: float,
-              out: dict, times: list, forces: list, fair: list) -> str:
-    """Create, Init and Step MoorDyn, appending the samples; returns the status."""
+              out: dict, times: list, forces: list, fair: list, node_every: int = 0,
+              nodes: dict | None = None) -> str:
+    """Create, Init and Step MoorDyn, appending the samples; returns the status.
+
+    With ``node_every`` > 0 the node positions and curvatures are sampled at t = 0 and
+    after every ``node_every``-th interval into ``nodes`` (lists ``time``, ``position``,
+    ``curvature``); the time that sampling takes is measured and left out of
+    ``out["wall_time"]`` (reported as ``out["sample_time"]``)."""
     system = None
+    sample_time = 0.0
     move = _guarded(move)
     try:
         t0 = time.perf_counter()
@@ -299,6 +306,19 @@ def _simulate(moordyn, path: Path, move, n_out: int, dt_out: float, duration: fl
             import cmoordyn
             out["cfl"] = float(cmoordyn.get_cfl(system))
 
+        n_nodes = int(moordyn.GetLineN(line)) + 1 if node_every > 0 else 0
+
+        def record_nodes(t: float) -> float:
+            a = time.perf_counter()
+            import cmoordyn as cm
+            # MoorDyn's node 0 is the anchor (AttachA): reversed, so index 0 is our top
+            pos = [cm.line_get_node_pos(line, i) for i in range(n_nodes - 1, -1, -1)]
+            cur = [cm.line_get_node_curv(line, i) for i in range(n_nodes - 1, -1, -1)]
+            nodes["time"].append(t)
+            nodes["position"].append(np.asarray(pos, float))
+            nodes["curvature"].append(np.asarray(cur, float))
+            return time.perf_counter() - a
+
         def record(t: float, f) -> None:
             f = np.asarray(f, float)
             ft = float(moordyn.GetLineFairTen(line))
@@ -309,6 +329,8 @@ def _simulate(moordyn, path: Path, move, n_out: int, dt_out: float, duration: fl
             fair.append(ft)
 
         record(0.0, moordyn.Step(system, list(x), [0.0, 0.0, 0.0], 0.0, 0.0))  # dt = 0: forces
+        if n_nodes:
+            record_nodes(0.0)
         t1 = time.perf_counter()
         t = 0.0
         try:
@@ -321,8 +343,11 @@ def _simulate(moordyn, path: Path, move, n_out: int, dt_out: float, duration: fl
                 f = moordyn.Step(system, list(x), list(v), t, t_next - t)
                 t = t_next
                 record(t, f)
+                if n_nodes and k % node_every == 0:
+                    sample_time += record_nodes(t)
         finally:
-            out["wall_time"] = time.perf_counter() - t1
+            out["wall_time"] = time.perf_counter() - t1 - sample_time
+            out["sample_time"] = sample_time
     except _MotionError as exc:
         raise exc.__cause__ from None  # a bad motion is the caller's error, not MoorDyn's
     except Exception as exc:  # MoorDyn raises RuntimeError; anything else is a failure too
@@ -335,7 +360,7 @@ def _simulate(moordyn, path: Path, move, n_out: int, dt_out: float, duration: fl
 
 
 def run_moordyn(scene, motion, duration: float, segments: int, dtM: float,
-                dt_out: float = 0.05, workdir=None, quiet: bool = True,
+                dt_out: float = 0.05, workdir=None, quiet: bool = True, node_every: int = 0,
                 **input_options: Any) -> dict:
     """Simulate ``scene`` in MoorDyn for ``duration`` seconds with the top (coupled) point
     driven by ``motion`` (None = held at the scene's top position; an object with ``.at(t)``
@@ -361,6 +386,12 @@ def run_moordyn(scene, motion, duration: float, segments: int, dtM: float,
     failure, never an exception. Files go to ``workdir`` (a temporary directory by
     default); with ``quiet`` MoorDyn's console output goes to ``moordyn_console.txt`` there.
     ``input_options`` are passed to :func:`write_moordyn_input`.
+
+    ``node_every`` > 0 also samples the line's nodes at t = 0 and after every
+    ``node_every``-th interval: ``node_time`` (m,) [s], ``node_position`` (m, N+1, 3) [m]
+    and ``node_curvature`` (m, N+1) [1/m], node 0 = the top (coupled) end, as ours; the
+    sampling time is excluded from ``wall_time`` (``sample_time`` [s]). See
+    :func:`moordyn_series` for bending moment and touchdown from them.
     """
     if not (duration >= 0.0 and dt_out > 0.0):
         raise ValueError(f"need duration >= 0 and dt_out > 0, got {duration!r}, {dt_out!r}")
@@ -385,9 +416,11 @@ def run_moordyn(scene, motion, duration: float, segments: int, dtM: float,
         times: list[float] = []
         forces: list[np.ndarray] = []
         fair: list[float] = []
+        nodes: dict[str, list] = {"time": [], "position": [], "curvature": []}
+        out["sample_time"] = 0.0
         with _console_to(console) if quiet else contextlib.nullcontext():
             status = _simulate(moordyn, path, move, n_out, dt_out, duration, out, times,
-                               forces, fair)
+                               forces, fair, int(node_every), nodes)
         if status != "ok" and console.exists():
             detail = _tail(console)
             if detail:
@@ -395,4 +428,78 @@ def run_moordyn(scene, motion, duration: float, segments: int, dtM: float,
     f = np.array(forces).reshape(-1, 3)
     out.update(time=np.array(times), top_force=f, top_tension=np.linalg.norm(f, axis=1),
                line_top_tension=np.array(fair), status=status)
+    if node_every > 0:
+        m = len(nodes["time"])
+        k = nodes["position"][0].shape[0] if m else 0
+        out.update(node_time=np.array(nodes["time"]),
+                   node_position=np.array(nodes["position"]).reshape(m, k, 3),
+                   node_curvature=np.array(nodes["curvature"]).reshape(m, k))
     return out
+
+
+def secant_driver(motion, h: float, duration: float, t0: float = 0.0):
+    """The coupled-point driver for :func:`run_moordyn`: t -> (x(t), (x(t + h) - x(t)) / h)
+    from a table precomputed at the coupling times t0 + k h [s] (no interpolation cost
+    inside the timed loop; call :func:`run_moordyn` with ``dt_out = h``).
+
+    ``motion``: an object with ``.sample(times).position`` (a
+    :class:`pipeline_fmu.motion.TopMotion`) or a callable times (m,) -> positions (m, 3)
+    [m]. MoorDyn's Step moves the point as x + v (tau - t) over [t, t + h]; with the secant
+    velocity it lands exactly on x(t + h). With the motion's own velocity the point ends
+    each Step 0.5 a h^2 off and jumps back at the next: ~1 mm at h = 0.05 s, against a
+    top-segment stiffness EA / l ~ 1.8e8 N/m, and the sampled top tension of the riser
+    loses a few % of its dynamic range (examples/bench_dynamics.py, md-naive rows)."""
+    n = int(math.ceil(duration / h - 1e-9)) + 1
+    times = t0 + h * np.arange(n + 1)
+    if hasattr(motion, "sample"):
+        times = np.minimum(times, motion.time[-1])
+        x = np.asarray(motion.sample(times).position, float)
+    else:
+        x = np.asarray(motion(times), float)
+    v = np.diff(x, axis=0) / h
+    v = np.vstack([v, v[-1:]])
+
+    def f(t: float):
+        k = min(int(round((t - t0) / h)), n)
+        return x[k], v[k]
+    return f
+
+
+def moordyn_series(out: dict, scene, tension_axis=None) -> dict:
+    """Our key-output series from a :func:`run_moordyn` result (run with ``node_every``).
+
+    Returns ``time`` (n,) [s] and ``top_tension`` (n,) [N] at every coupling step:
+    |force on the coupled point|, or, with ``tension_axis`` (a callable times (n,) ->
+    unit axes (n, 3)), the force's component along that axis (a tensioner's axial pull,
+    our definition for a tensioner top); and at the node samples ``node_time`` (m,) [s],
+    ``bending_moment`` (m, N+1) [N.m] = EI x MoorDyn's node curvature (MoorDyn's bending is
+    the angle between neighbouring segments; zero at the line's ends), ``touchdown`` (m,)
+    [m] arc length from the top along the unstretched line where the line first reaches
+    the seabed plane, between the last node above and the first node below it, linearly
+    interpolated (our :func:`pipeline_fmu.chain.touchdown_arc_length` without node
+    orientations, which MoorDyn does not have; nan without contact)."""
+    from types import SimpleNamespace
+
+    from .chain import touchdown_arc_length
+
+    t = np.asarray(out["time"], float)
+    f = np.asarray(out["top_force"], float).reshape(-1, 3)
+    if tension_axis is None:
+        T = np.linalg.norm(f, axis=1)
+    else:
+        T = np.einsum("ij,ij->i", f, np.asarray(tension_axis(t), float).reshape(-1, 3))
+    res = {"time": t, "top_tension": T}
+    if "node_time" not in out:
+        return res
+    pos = np.asarray(out["node_position"], float)
+    n_nodes = pos.shape[1] if pos.ndim == 3 else 0
+    env = scene.environment
+    zb = -env.water_depth if (env.medium == "water" and env.seabed is not None
+                              and math.isfinite(env.water_depth)) else -math.inf
+    model = SimpleNamespace(s=np.linspace(0.0, scene.length, max(n_nodes, 1)), seabed_z=zb)
+    td = np.array([np.nan if (v := touchdown_arc_length(model, r)) is None else v
+                   for r in pos]) if n_nodes else np.zeros(0)
+    res.update(node_time=np.asarray(out["node_time"], float),
+               bending_moment=scene.sections[0].EI * np.asarray(out["node_curvature"], float),
+               touchdown=td)
+    return res
