@@ -18,7 +18,8 @@ Curvature estimate kappa(s) [1/m] and its error density E(s) [1/m^3]
    curvature per unstretched metre is ``kappa_cat = |w(s)| H / T(s)^2`` (``tan theta = V/H``
    with ``dV/ds = -w``, so ``dtheta/ds = w H / T^2``; the stretch only rescales the
    arc length, not the angle), with the local section weight ``w(s)``, and its second
-   derivative, analytic, ``|d2 kappa/ds2| = |w(s)| 2 w^2 H |3 V^2 - H^2| / T^6``. Both are
+   derivative, analytic, ``|d2 kappa/ds2| = |w(s)| 2 w^2 H |3 V^2 - H^2| / T^6`` (used as its
+   bound with ``3 V^2 + H^2``, which does not vanish at V = H/sqrt(3)). Both are
    zero on the grounded part (straight; the seabed reaction is distributed over the bodies
    consistently, so a body resting on a flat seabed does not bend either).
 2. Bending boundary layers, which the catenary (no EI) misses. A beam of bending
@@ -46,10 +47,12 @@ Monitor function and equidistribution
 over the whole line). Equidistributing the error ``h^2 E`` gives ``h ~ E^(-1/2)``: that is
 the second term. The uniform ``1`` keeps the nearly straight stretches (upper catenary,
 seabed) resolved. With ``GRADING_WEIGHT = 1`` half of the bodies are spread uniformly and
-half follow the curvature error. Measured on the default riser (statics, 20-200 bodies,
-against 1600 uniform bodies; ``examples/grading_study.py``): this monitor beat uniform
-bodies at every count, by 10-100x on the peak bending moment and the touchdown point;
-weights 0.5-2 were close, 3 worse; the monitor ``1 + c kappa / mean(kappa)`` (equal
+half follow the curvature error. Measured on the default riser (statics, 10-200 bodies,
+against 1600 uniform bodies; ``examples/grading_study.py``, table in
+``examples/results/grading_study.csv``): this monitor beat uniform bodies at every count,
+by 6-700x (mostly 10-100x) on the peak bending moment and 8-400x on the touchdown point.
+While choosing it (with the exact ``|3 V^2 - H^2|``, before the bound): weights 0.5-2
+were close to each other, 3 worse; the monitor ``1 + c kappa / mean(kappa)`` (equal
 turning angle per body) was 3-20x worse than this one, because the catenary turns slowly
 (12 degrees in all) and the error lives where the curvature *changes*: the touchdown
 boundary layer.
@@ -173,9 +176,12 @@ def curvature_estimate(scene: Scene, s: np.ndarray) -> CurvatureEstimate:
     with np.errstate(divide="ignore", invalid="ignore"):
         k_cat = np.where(T > 0.0, np.abs(w_sec[sec]) * H / T**2, 0.0)
         V = cat.V_top - w * np.clip(s, 0.0, L)
-        # |d2 kappa / ds2| / 12 of the catenary, analytic: 2 w^3 H (3 V^2 - H^2) / T^6
+        # |d2 kappa / ds2| / 12 of the catenary: 2 w^3 H |3 V^2 - H^2| / T^6, bounded by
+        # 3 V^2 + H^2 so that it does not vanish where kappa' turns (V = H / sqrt 3): the
+        # error there is not zero, only its leading term, and a zero left a hole of long
+        # bodies in the sagbend
         e = np.where(T > 0.0, np.abs(w_sec[sec]) * w**2 * 2.0 * H
-                     * np.abs(3.0 * V**2 - H**2) / T**6, 0.0) / 12.0
+                     * (3.0 * V**2 + H**2) / T**6, 0.0) / 12.0
     if cat.touchdown is not None:
         # the grounded part is straight; the seabed reaction is distributed over the bodies
         # consistently (loads.seabed_contact), so a body resting on it does not bend either
