@@ -1,4 +1,4 @@
-"""Command line: ``pipeline-fmu statics|simulate|modes|build SCENE ...``.
+"""Command line: ``pipeline-fmu statics|simulate|modes|tune|build SCENE ...``.
 
 Exit codes: 0 success, 1 the solver failed (e.g. no convergence), 2 bad input (scene file,
 arguments). Input errors are reported as one clear message, never a traceback.
@@ -145,6 +145,12 @@ def _modes(args: argparse.Namespace) -> int:
     return 0
 
 
+def _tune(args: argparse.Namespace) -> int:
+    from .tuning import cli
+
+    return cli(args)
+
+
 def _build(args: argparse.Namespace) -> int:
     from .fmu.export import run
 
@@ -184,6 +190,12 @@ def build_parser() -> argparse.ArgumentParser:
     md.add_argument("--bodies", type=int, help="number of bodies (overrides the scene)")
     md.add_argument("--json", action="store_true", help="print one JSON object")
     md.set_defaults(func=_modes)
+    from .tuning import add_tune_arguments
+
+    tn = sub.add_parser("tune", help="the cheapest bodies / grading / planar / time step "
+                                     "that keep the key outputs within a tolerance")
+    add_tune_arguments(tn)
+    tn.set_defaults(func=_tune)
     from .fmu.export import add_arguments
 
     bd = sub.add_parser("build", help="build the FMI 2.0 co-simulation FMU of a scene")

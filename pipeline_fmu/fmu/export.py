@@ -27,6 +27,13 @@
    :func:`~pipeline_fmu.results.atomic_write_bytes` (a temporary file renamed into
    place): nothing half-written is left on any failure.
 
+With ``--tune MOTION.csv`` (and ``--tolerance``) the scene is first tuned by
+:func:`pipeline_fmu.tuning.run_tune` (the cheapest bodies / grading / planar / time step
+within the tolerance), the tuned scene is written next to the FMU as
+``<scene stem>_tuned.toml`` and the FMU is built from it; equivalent to
+``pipeline-fmu tune SCENE --motion MOTION.csv -o x_tuned.toml && python build_fmu.py
+x_tuned.toml -o x.fmu``.
+
 Exit codes of :func:`main` (and of ``pipeline-fmu build``): 0 built, 1 the build failed
 (statics did not converge, the bundled copy failed, validation problems), 2 bad input
 (scene file, arguments).
@@ -482,6 +489,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--stop-time", type=float, default=DEFAULT_STOP_TIME,
                    help=f"DefaultExperiment stop time [s] (default {DEFAULT_STOP_TIME:g})")
     p.add_argument("--quiet", action="store_true", help="print nothing on success")
+    from ..tuning import DEFAULT_TOLERANCE, _argtype, parse_tolerance
+
+    p.add_argument("--tune", metavar="MOTION.csv",
+                   help="tune the scene first (pipeline-fmu tune with this motion) and "
+                        "build from the tuned scene, written next to the FMU as "
+                        "<scene stem>_tuned.toml")
+    p.add_argument("--tolerance", type=_argtype(parse_tolerance), default=DEFAULT_TOLERANCE,
+                   metavar="1%|0.01", help="with --tune: the tolerance (default 1%%)")
 
 
 def run(args: argparse.Namespace, prog: str = "build_fmu.py") -> int:
@@ -489,8 +504,29 @@ def run(args: argparse.Namespace, prog: str = "build_fmu.py") -> int:
     from ..statics import StaticsConvergenceError
 
     say = None if args.quiet else (lambda msg: print(f"{prog}: {msg}", flush=True))
+    scene = args.scene
+    if getattr(args, "tune", None):
+        from ..motion import MotionError
+        from ..tuning import TuningError, TuningInputError, run_tune
+
+        if Path(args.output).suffix != ".fmu":
+            print(f"{prog}: -o {args.output}: the FMU file name must end in .fmu",
+                  file=sys.stderr)
+            return 2
+        tuned = Path(args.output).with_name(f"{Path(args.scene).stem}_tuned.toml")
+        try:
+            _, scene = run_tune(args.scene, args.tune, tuned, tolerance=args.tolerance,
+                                progress=not args.quiet,
+                                echo=None if args.quiet else print)
+        except (SceneError, MotionError, TuningInputError) as exc:
+            print(f"{prog}: {exc}", file=sys.stderr)
+            return 2
+        except TuningError as exc:
+            print(f"{prog}: {args.scene}: the tuning failed, no FMU written: {exc}",
+                  file=sys.stderr)
+            return 1
     try:
-        res = build_fmu(args.scene, args.output, nodes=args.nodes, name=args.name,
+        res = build_fmu(scene, args.output, nodes=args.nodes, name=args.name,
                         bodies=args.bodies, stop_time=args.stop_time, progress=say)
     except (SceneError, BuildInputError) as exc:
         print(f"{prog}: {exc}", file=sys.stderr)
