@@ -397,4 +397,4 @@ class _Recorder:
             interface_moment=self.a["interface_moment"][:n], tension=self.s["tension"][:n],
             bending_moment=self.s["bending_moment"][:n], top_force=self.top[:n],
             stroke=self.stroke[:n], touchdown=self.td[:n], newton_iterations=self.its[:n],
-            wall_time=wall)
+            wall_time=wall, extra={"planar": sim.planar})
