@@ -208,3 +208,19 @@ def test_cli_statics_only_non_tty(scene_file, tmp_path):
     assert back.dynamics == load_scene(scene_file).dynamics  # statics tuning leaves dt
     assert "mode statics" in out.read_text()
     assert "inaccurate" in proc.stdout  # a coarser ladder rung failed: it chose
+
+
+def test_build_tune_bad_input_exit_2_before_tuning(scene_file, tmp_path, capsys):
+    from pipeline_fmu.fmu.export import main as build_main
+
+    fmu = tmp_path / "hang.fmu"
+    assert build_main([str(scene_file), "-o", str(fmu), "--tune",
+                       str(tmp_path / "nope.csv")]) == 2
+    assert "nope.csv" in capsys.readouterr().err
+    assert build_main([str(scene_file), "-o", str(tmp_path / "hang.zip"), "--tune",
+                       str(tmp_path / "nope.csv")]) == 2
+    assert ".fmu" in capsys.readouterr().err
+    assert build_main([str(scene_file), "-o", str(fmu), "--tune", "m.csv",
+                       "--tolerance", "x"]) == 2
+    assert "tolerance" in capsys.readouterr().err
+    assert not list(tmp_path.iterdir())
