@@ -240,6 +240,51 @@ def planar_riccati_kernel(Kb, rb, Sn, sn, T, E0, fix0, val0, EN, fixN, valN):
     return x, -1
 
 
+@njit(cache=True)
+def _reduce_end_kernel(E, fix, val, T, tol):
+    """Numba body of :func:`reduce_end`; returns (E_r, fix_r, val_r, status, size):
+    status 0 = ok, 1 = the prescribed directions mix in- and out-of-plane motion, 2 = the
+    prescribed motion leaves the plane (by ``size``), 3 = the prescribed translations do
+    not split the plane."""
+    Er = np.eye(3)
+    fr = np.zeros(3, np.bool_)
+    vr = np.zeros(3)
+    P = np.zeros((6, 6))  # projector onto the prescribed directions
+    v = np.zeros(6)  # prescribed motion, global
+    for c in range(6):
+        if fix[c]:
+            for i in range(6):
+                v[i] += E[i, c] * val[c]
+                for j in range(6):
+                    P[i, j] += E[i, c] * E[j, c]
+    PT = P @ T
+    Pr = T.T @ PT
+    if np.max(np.abs(PT - T @ Pr)) > tol:
+        return Er, fr, vr, 1, 0.0
+    vt = T.T @ v
+    leak = np.max(np.abs(v - T @ vt))
+    if leak > tol * (1.0 + np.max(np.abs(v))):
+        return Er, fr, vr, 2, leak
+    tr = Pr[0, 0] + Pr[1, 1]
+    if tr > 1.5:
+        fr[0] = True
+        fr[1] = True
+    elif tr > 0.5:  # one prescribed in-plane translation direction: the eigenvector of 1
+        c = 0 if Pr[0, 0] >= Pr[1, 1] else 1
+        norm = np.sqrt(Pr[0, c] ** 2 + Pr[1, c] ** 2)
+        u0 = Pr[0, c] / norm
+        u1 = Pr[1, c] / norm
+        if max(abs(Pr[0, 0] - u0 * u0), abs(Pr[0, 1] - u0 * u1),
+               abs(Pr[1, 1] - u1 * u1)) > tol:
+            return Er, fr, vr, 3, 0.0
+        Er[0, 0], Er[1, 0] = u0, u1
+        Er[0, 1], Er[1, 1] = -u1, u0
+        fr[0] = True
+    fr[2] = Pr[2, 2] > 0.5
+    vr = Er.T @ vt
+    return Er, fr, vr, 0, 0.0
+
+
 def reduce_end(E: np.ndarray, fix: np.ndarray, val: np.ndarray, T: np.ndarray,
                tol: float = 1e-9) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Reduced end condition (E_r (3,3), fix_r (3,) bool, val_r (3,)) of a full one (E (6,6)
@@ -247,34 +292,18 @@ def reduce_end(E: np.ndarray, fix: np.ndarray, val: np.ndarray, T: np.ndarray,
     prescribed values [m, rad]). Raises :class:`NotPlanarError` when the prescribed
     subspace does not split the plane or the prescribed motion leaves it (by more than
     ``tol``, relative to 1 + its size)."""
-    fix = np.asarray(fix, bool)
-    Ep = E[:, fix]
-    P = Ep @ Ep.T  # projector onto the prescribed directions (6x6)
-    Pr = T.T @ P @ T
-    if np.max(np.abs(P @ T - T @ Pr), initial=0.0) > tol:
+    Er, fr, vr, status, size = _reduce_end_kernel(
+        np.ascontiguousarray(E, dtype=np.float64), np.ascontiguousarray(fix, dtype=np.bool_),
+        np.ascontiguousarray(val, dtype=np.float64), T, tol)
+    if status == 1:
         raise NotPlanarError("an end's prescribed directions mix in-plane and out-of-plane "
                              "motion")
-    v = Ep @ np.asarray(val, float)[fix]  # prescribed motion, global
-    vr = T.T @ v
-    if np.max(np.abs(v - T @ vr), initial=0.0) > tol * (1.0 + np.max(np.abs(v), initial=0.0)):
-        raise NotPlanarError("an end's prescribed motion leaves the plane "
-                             f"(out-of-plane part {np.max(np.abs(v - T @ vr)):.3g})")
-    Er = np.eye(3)
-    fr = np.zeros(3, bool)
-    P2 = Pr[:2, :2]
-    tr = P2[0, 0] + P2[1, 1]
-    if tr > 1.5:
-        fr[:2] = True
-    elif tr > 0.5:  # one prescribed in-plane translation direction: the eigenvector of 1
-        col = P2[:, 0] if P2[0, 0] >= P2[1, 1] else P2[:, 1]
-        u = col / np.linalg.norm(col)
-        if np.max(np.abs(P2 - np.outer(u, u))) > tol:
-            raise NotPlanarError("an end's prescribed translations do not split the plane")
-        Er[:2, 0] = u
-        Er[:2, 1] = (-u[1], u[0])
-        fr[0] = True
-    fr[2] = Pr[2, 2] > 0.5
-    return np.ascontiguousarray(Er), fr, np.ascontiguousarray(Er.T @ vr)
+    if status == 2:
+        raise NotPlanarError(f"an end's prescribed motion leaves the plane (out-of-plane "
+                             f"part {size:.3g})")
+    if status == 3:
+        raise NotPlanarError("an end's prescribed translations do not split the plane")
+    return Er, fr, vr
 
 
 class PlanarTMM(LinearSolver):
