@@ -11,7 +11,7 @@ import numpy as np
 
 from .body import chain_internal, section_results
 from .line import LineModel
-from .loads import distributed_loads, seabed_loads
+from .loads import distributed_loads, seabed_contact
 from .rotations import rotate_all
 from .tmm import ChainSystem
 
@@ -38,9 +38,9 @@ class StaticTerms:
 
     g: np.ndarray  # (N,12) internal forces per body
     Kb: np.ndarray  # (N,12,12) internal + load tangent
-    Qb: np.ndarray  # (N,12) distributed loads
-    Sn: np.ndarray  # (N+1,6,6) node stiffness (seabed, flexjoint)
-    Qn: np.ndarray  # (N+1,6) node loads (seabed, point loads, tensioner, flexjoint)
+    Qb: np.ndarray  # (N,12) distributed loads (weight, current, seabed reaction)
+    Sn: np.ndarray  # (N+1,6,6) node stiffness (flexjoint)
+    Qn: np.ndarray  # (N+1,6) node loads (point loads, tensioner, flexjoint)
 
     def residual(self) -> np.ndarray:
         """Out-of-balance force per node (N+1,6): internal minus external."""
@@ -65,11 +65,12 @@ def static_terms(model: LineModel, cfg: Configuration, scale: float = 1.0,
                                model.cdt, model.rho, depths, vel, scale)
     env = model.scene.environment
     if env.seabed is not None:
-        Qn, Sn = seabed_loads(cfg.r, model.node_diameter, model.node_length,
-                              model.seabed_z, env.seabed.stiffness)
-    else:
-        n = cfg.r.shape[0]
-        Qn, Sn = np.zeros((n, 6)), np.zeros((n, 6, 6))
+        Qs, Ks, _ = seabed_contact(cfg.r, np.zeros_like(cfg.r), model.L, model.diameter,
+                                   model.seabed_z, env.seabed.stiffness, 0.0)
+        Qb += Qs
+        Kl += Ks
+    n = cfg.r.shape[0]
+    Qn, Sn = np.zeros((n, 6)), np.zeros((n, 6, 6))
     Qn += scale * model.point_loads
     for k, end in ((0, model.top), (-1, model.bottom)):
         Qn[k, :3] += (scale if tension_scale is None else tension_scale) \

@@ -5,7 +5,8 @@
 per body (12 coordinates) and per node (6), evaluated at one state, with the partial
 derivatives an implicit integrator needs (stiffness K = d/dq, damping C = d/dqd, mass M).
 Loads: Morison drag on the velocity relative to current plus waves, Froude-Krylov and
-added-mass inertia in waves, seabed spring-damper with regularised Coulomb friction, dead
+added-mass inertia in waves, seabed spring-damper (distributed over the bodies) with
+regularised Coulomb friction (per node), dead
 point loads, the tensioner force and flexjoint springs. Structural damping is Rayleigh:
 a M qd + b B^T K_e B qd (the stiffness part acts on the elastic rates only, so it never
 damps a rigid motion of the line).
@@ -23,7 +24,7 @@ from .chain import Configuration
 from .inertia import (chain_inertia, chain_inertia_rotated, nodal_rotary_inertia,
                       reference_gauss_data, reference_mass)
 from .line import LineModel
-from .loads import distributed_loads, hydro_loads, seabed_dynamic
+from .loads import distributed_loads, hydro_loads, seabed_contact, seabed_friction
 
 
 
@@ -182,6 +183,12 @@ class DynamicModel:
         Fb -= Qh
         Kb += Kh
         Cb += Ch
+        if self.seabed is not None:
+            Qs, Ks, Cs = seabed_contact(r, v, m.L, m.diameter, m.seabed_z,
+                                        self.seabed.stiffness, self.seabed.damping)
+            Fb -= Qs
+            Kb += Ks
+            Cb += Cs
         # nodes: rotary inertia, seabed, point loads, tensioner, flexjoint
         n = r.shape[0]
         J, gyro = nodal_rotary_inertia(R, w, self.J_loc, opt.quadratic_velocity_terms)
@@ -193,9 +200,9 @@ class DynamicModel:
         Fn[:, 3:] = np.einsum("kij,kj->ki", J, acc[:, 3:]) + gyro
         if self.seabed is not None:
             sb = self.seabed
-            Qs, Ks, Cs = seabed_dynamic(r, v, R, m.node_diameter, m.node_length, m.seabed_z,
-                                        sb.stiffness, sb.damping, sb.friction_axial,
-                                        sb.friction_lateral, opt.slip_velocity)
+            Qs, Ks, Cs = seabed_friction(r, v, R, m.node_diameter, m.node_length, m.seabed_z,
+                                         sb.stiffness, sb.damping, sb.friction_axial,
+                                         sb.friction_lateral, opt.slip_velocity)
             Fn -= Qs
             Kn += Ks
             Cn += Cs

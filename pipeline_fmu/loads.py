@@ -4,7 +4,8 @@ dead point loads.
 Distributed loads act per body. A uniform load Q (total force on the body, N, global) is
 passed to the two interface nodes consistently with the Hermite interface modes: Q/2 on
 each node, plus end moments +-(1/12) d x Q (d = r_j - r_i), the consistent nodal moments of
-a uniformly loaded beam. Seabed contact acts per node on its tributary length.
+a uniformly loaded beam. The seabed's normal reaction is distributed the same way (linear
+between the nodes' penetrations); its friction acts per node on its tributary length.
 
 Every kernel returns the load (the generalized external force, 12 per body or 6 per node)
 and its stiffness contribution K = -dQ/dx in the same coordinates as :mod:`.body`, so that
@@ -69,21 +70,38 @@ def morison_drag(d, v, cn, ct, Jd, Jv):
 def spread_body_load(Qout, Kout, k, d, Qb, Jd):
     """Pass a uniform body load Qb (total force, global) to its two nodes: Qb/2 each and
     the consistent end moments +-(1/12) d x Qb; with Jd = dQb/dd, write the stiffness
-    -dQ/dx of the 12 components into Kout[k] (d = r_j - r_i)."""
-    Mi = np.cross(d, Qb) / 12.0
-    Qout[k, 0:3] = 0.5 * Qb
-    Qout[k, 3:6] = Mi
-    Qout[k, 6:9] = 0.5 * Qb
-    Qout[k, 9:12] = -Mi
-    dF = 0.5 * Jd
-    dM = (-skew(Qb) + skew(d) @ Jd) / 12.0
-    for a in range(2):
-        sgn = -1.0 if a == 0 else 1.0
-        col = 6 * a
-        Kout[k, 0:3, col:col + 3] = -sgn * dF
-        Kout[k, 3:6, col:col + 3] = -sgn * dM
-        Kout[k, 6:9, col:col + 3] = -sgn * dF
-        Kout[k, 9:12, col:col + 3] = sgn * dM
+    -dQ/dx of the 12 components into Kout[k] (d = r_j - r_i). Scalar loops: it runs once
+    per body and Newton iteration."""
+    Mi0 = (d[1] * Qb[2] - d[2] * Qb[1]) / 12.0
+    Mi1 = (d[2] * Qb[0] - d[0] * Qb[2]) / 12.0
+    Mi2 = (d[0] * Qb[1] - d[1] * Qb[0]) / 12.0
+    for i in range(3):
+        Qout[k, i] = 0.5 * Qb[i]
+        Qout[k, 6 + i] = 0.5 * Qb[i]
+    Qout[k, 3], Qout[k, 4], Qout[k, 5] = Mi0, Mi1, Mi2
+    Qout[k, 9], Qout[k, 10], Qout[k, 11] = -Mi0, -Mi1, -Mi2
+    # dM/dd = (-Qb~ + d~ Jd) / 12, dF/dd = Jd / 2; d = r_j - r_i
+    for i in range(3):
+        i1 = (i + 1) % 3
+        i2 = (i + 2) % 3
+        for j in range(3):
+            # (d~ Jd)[i, j] = d[i1] Jd[i2, j] - d[i2] Jd[i1, j]
+            dM = d[i1] * Jd[i2, j] - d[i2] * Jd[i1, j]
+            if j == i1:
+                dM += Qb[i2]
+            elif j == i2:
+                dM -= Qb[i1]
+            dM /= 12.0
+            dF = 0.5 * Jd[i, j]
+            # columns of r_i (sign -1 through d) and of r_j (sign +1)
+            Kout[k, i, j] = dF
+            Kout[k, 3 + i, j] = dM
+            Kout[k, 6 + i, j] = dF
+            Kout[k, 9 + i, j] = -dM
+            Kout[k, i, 6 + j] = -dF
+            Kout[k, 3 + i, 6 + j] = -dM
+            Kout[k, 6 + i, 6 + j] = -dF
+            Kout[k, 9 + i, 6 + j] = dM
 
 
 @njit(cache=True)
@@ -133,19 +151,75 @@ def contact_law(pen: float) -> tuple[float, float, float]:
 
 
 @njit(cache=True)
-def seabed_loads(r, node_D, node_len, z_bed, k_bed):
-    """Normal seabed spring on penetration (MoorDyn: k * D * penetration per unit length),
-    per node over its tributary length. Returns Q (N+1,6), K (N+1,6,6) = -dQ/dx."""
-    nn = r.shape[0]
-    Q = np.zeros((nn, 6))
-    K = np.zeros((nn, 6, 6))
-    for i in range(nn):
-        pe, dpe, _ = contact_law(z_bed - r[i, 2])
-        if dpe > 0.0:
-            kk = k_bed * node_D[i] * node_len[i]
-            Q[i, 2] = kk * pe
-            K[i, 2, 2] = kk * dpe
-    return Q, K
+def seabed_contact(r, v, L, D, z_bed, k_bed, c_bed):
+    """Normal seabed reaction, distributed over the bodies (MoorDyn's convention for the
+    intensity: k D pen + c D pen_rate per unit length, the onset smoothed by
+    :func:`contact_law`, the damping ramped in over the same band).
+
+    The intensity q (N/m, +z) is evaluated at both nodes of a body and taken as linear
+    between them; its consistent Hermite loads are F_i = L (7 q_i + 3 q_j)/20,
+    F_j = L (3 q_i + 7 q_j)/20 and the end moments d x e_z L (3 q_i + 2 q_j)/60,
+    -d x e_z L (2 q_i + 3 q_j)/60. On a pipe resting on a flat seabed they cancel the
+    weight's consistent loads body by body, so the pipe there shows no bending. Lumped at
+    the nodes instead (the previous model, and MoorDyn's), the reaction leaves every body
+    between two supports with the fixed-end moment w L^2/12 (75 kN.m on the riser at 50
+    bodies), and the touchdown node, where the reaction switches on, with a spike.
+    ``v`` (N+1,3) node velocities; static use: zeros and c_bed = 0.
+    Returns Q (N,12), K (N,12,12) = -dQ/dx and C (N,12,12) = -dQ/dv."""
+    nb = L.shape[0]
+    Q = np.zeros((nb, 12))
+    K = np.zeros((nb, 12, 12))
+    C = np.zeros((nb, 12, 12))
+    q = np.zeros(2)
+    dq_dz = np.zeros(2)
+    dq_dv = np.zeros(2)
+    wF = np.array([[7.0, 3.0], [3.0, 7.0]]) / 20.0
+    wM = np.array([[3.0, 2.0], [-2.0, -3.0]]) / 60.0
+    for k in range(nb):
+        any_contact = False
+        for a in range(2):
+            n = k + a
+            pen = z_bed - r[n, 2]
+            q[a] = 0.0
+            dq_dz[a] = 0.0
+            dq_dv[a] = 0.0
+            if pen <= 0.0:
+                continue
+            any_contact = True
+            pe, dpe, ramp = contact_law(pen)
+            kk = k_bed * D[k]
+            cc = c_bed * D[k]
+            # like MoorDyn the damping may pull on a node that lifts off fast: clamping the
+            # force at zero would put a kink into the equations exactly there
+            q[a] = kk * pe - cc * ramp * v[n, 2]
+            dq_dz[a] = -(kk * dpe - (cc * v[n, 2] / CONTACT_SMOOTHING if ramp < 1.0 else 0.0))
+            dq_dv[a] = -cc * ramp
+        if not any_contact:
+            continue
+        Lk = L[k]
+        d = r[k + 1] - r[k]
+        for b in range(2):  # receiving node
+            F = Lk * (wF[b, 0] * q[0] + wF[b, 1] * q[1])
+            Q[k, 6 * b + 2] = F
+            # moment d x (0, 0, s) = (d_y s, -d_x s, 0)
+            sm = Lk * (wM[b, 0] * q[0] + wM[b, 1] * q[1])
+            Q[k, 6 * b + 3] = d[1] * sm
+            Q[k, 6 * b + 4] = -d[0] * sm
+            for a in range(2):  # source node
+                dF = Lk * wF[b, a]
+                dS = Lk * wM[b, a]
+                K[k, 6 * b + 2, 6 * a + 2] = -dF * dq_dz[a]
+                C[k, 6 * b + 2, 6 * a + 2] = -dF * dq_dv[a]
+                K[k, 6 * b + 3, 6 * a + 2] = -d[1] * dS * dq_dz[a]
+                K[k, 6 * b + 4, 6 * a + 2] = d[0] * dS * dq_dz[a]
+                C[k, 6 * b + 3, 6 * a + 2] = -d[1] * dS * dq_dv[a]
+                C[k, 6 * b + 4, 6 * a + 2] = d[0] * dS * dq_dv[a]
+            # the moment also turns with the chord d = r_j - r_i
+            K[k, 6 * b + 3, 1] += sm
+            K[k, 6 * b + 3, 7] -= sm
+            K[k, 6 * b + 4, 0] -= sm
+            K[k, 6 * b + 4, 6] += sm
+    return Q, K, C
 
 
 @njit(cache=True)
@@ -197,31 +271,30 @@ def hydro_loads(r, v, uw, aw, L, D, cdn, cdt, ca, rho, cur_depths, cur_vel, drag
 
 
 @njit(cache=True)
-def seabed_dynamic(r, v, R, node_D, node_len, z_bed, k_bed, c_bed, mu_ax, mu_lat,
-                   v_slip):
-    """Seabed on penetration: normal spring-damper (MoorDyn convention, per unit length
-    k D pen - c D pen_rate, the damping ramped in over the contact smoothing) and Coulomb
-    friction regularised linearly below
-    the slip velocity v_slip, axial (along the node tangent's horizontal part) and lateral,
-    on the normal force. Returns Q (N+1,6), K (N+1,6,6) = -dQ/dx, C (N+1,6,6) = -dQ/dv."""
+def seabed_friction(r, v, R, node_D, node_len, z_bed, k_bed, c_bed, mu_ax, mu_lat, v_slip):
+    """Coulomb friction of the seabed per node, regularised linearly below the slip velocity
+    v_slip, axial (along the node tangent's horizontal part) and lateral, on the node's
+    share of the normal reaction: the intensity of :func:`seabed_contact` times the node's
+    tributary length (lumped, where the normal reaction itself is distributed consistently:
+    friction carries no bending). Returns Q (N+1,6), K (N+1,6,6) = -dQ/dx,
+    C (N+1,6,6) = -dQ/dv."""
     nn = r.shape[0]
     Q = np.zeros((nn, 6))
     K = np.zeros((nn, 6, 6))
     C = np.zeros((nn, 6, 6))
+    if mu_ax <= 0.0 and mu_lat <= 0.0:
+        return Q, K, C
     for i in range(nn):
         pen = z_bed - r[i, 2]
-        if pen <= -CONTACT_SMOOTHING:
+        if pen <= 0.0:
             continue
         pe, dpe, ramp = contact_law(pen)
         kk = k_bed * node_D[i] * node_len[i]
         cc = c_bed * node_D[i] * node_len[i]
-        # like MoorDyn the damping may pull on a node that lifts off fast: clamping the
-        # force at zero would put a kink into the equations exactly there
         Fn = kk * pe - cc * ramp * v[i, 2]
-        Q[i, 2] = Fn
+        if Fn <= 0.0:
+            continue
         dFn_dpen = kk * dpe - (cc * v[i, 2] / CONTACT_SMOOTHING if ramp < 1.0 else 0.0)
-        K[i, 2, 2] = dFn_dpen
-        C[i, 2, 2] = cc * ramp
         t = R[i][:, 0].copy()
         t[2] = 0.0
         nt = np.sqrt(t @ t)
@@ -231,8 +304,6 @@ def seabed_dynamic(r, v, R, node_D, node_len, z_bed, k_bed, c_bed, mu_ax, mu_lat
         lat = np.array([-t[1], t[0], 0.0])
         for e, mu in ((t, mu_ax), (lat, mu_lat)):
             if mu <= 0.0:
-                continue
-            if Fn <= 0.0:
                 continue
             ve = v[i] @ e
             slip = ve / v_slip if abs(ve) < v_slip else np.sign(ve)

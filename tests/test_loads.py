@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from pipeline_fmu.loads import (CONTACT_SMOOTHING, contact_law, distributed_loads,
-                                hydro_loads, morison_drag, seabed_dynamic)
+                                hydro_loads, morison_drag, seabed_contact,
+                                seabed_friction)
 from pipeline_fmu.rotations import expm
 
 rng = np.random.default_rng(7)
@@ -141,23 +142,87 @@ def test_seabed_contact_law_is_c1_and_derivatives_match():
     r[:, 0] = np.arange(n) * 10.0
     r[:, 2] = zb - np.array([0.2, 0.6, 2.0, 5.0, 0.05]) * d  # every regime
     v = rng.normal(size=(n, 3)) * 0.02
+    v[:, 2] = -np.abs(v[:, 2])  # sinking: the normal force is positive at every node
     R = np.stack([expm(np.array([0.0, 0.1, 0.3 * i])) for i in range(n)])
     Dn = np.full(n, 0.3)
     ln = np.full(n, 10.0)
     args = (Dn, ln, zb, 3e6, 3e5, 0.5, 0.8, 0.01)
-    Q, K, C = seabed_dynamic(r, v, R, *args)
+    Q, K, C = seabed_friction(r, v, R, *args)
+    assert np.all(np.abs(Q[:, :3]).max(axis=1) > 0.0)  # every node in contact slides
     for i in range(n):
         def q_z(z):
             rr = r.copy()
             rr[i, 2] = z[0]
-            return seabed_dynamic(rr, v, R, *args)[0][i, :3]
+            return seabed_friction(rr, v, R, *args)[0][i, :3]
 
         def q_v(x):
             vv = v.copy()
             vv[i] = x
-            return seabed_dynamic(r, vv, R, *args)[0][i, :3]
+            return seabed_friction(r, vv, R, *args)[0][i, :3]
 
         fz = fd_columns(q_z, np.array([r[i, 2]]), 1e-7)[:, 0]
         np.testing.assert_allclose(-K[i, :3, 2], fz, rtol=1e-6, atol=1e-3)
         fv = fd_columns(q_v, v[i], 1e-8)
         np.testing.assert_allclose(-C[i, :3, :3], fv, rtol=1e-6, atol=1e-3 * np.abs(fv).max())
+
+
+def test_seabed_contact_derivatives_and_balance():
+    """The distributed normal reaction: its stiffness and damping are the true
+    derivatives in every regime of the smoothed law (out of contact, in the onset band,
+    beyond it), and its total equals the trapezoidal integral of the nodal intensities."""
+    d = CONTACT_SMOOTHING
+    n = 6
+    zb = -100.0
+    r = np.zeros((n, 3))
+    r[:, 0] = np.arange(n) * 10.0
+    r[:, 1] = rng.normal(size=n)
+    r[:, 2] = zb - np.array([-0.5, 0.2, 0.6, 2.0, 5.0, 0.05]) * d
+    v = rng.normal(size=(n, 3)) * 0.02
+    L = np.full(n - 1, 10.0)
+    D = np.linspace(0.25, 0.35, n - 1)
+    args = (zb, 3e6, 3e5)
+    Q, K, C = seabed_contact(r, v, L, D, *args)
+    for k in range(n - 1):
+        cols = np.r_[0:3, 6:9]
+
+        def q_r(x):
+            rr = r.copy()
+            rr[k:k + 2] = x.reshape(2, 3)
+            return seabed_contact(rr, v, L, D, *args)[0][k]
+
+        def q_v(x):
+            vv = v.copy()
+            vv[k:k + 2] = x.reshape(2, 3)
+            return seabed_contact(r, vv, L, D, *args)[0][k]
+
+        fd_r = fd_columns(q_r, r[k:k + 2].ravel(), 1e-8)
+        fd_v = fd_columns(q_v, v[k:k + 2].ravel(), 1e-8)
+        np.testing.assert_allclose(-K[k][:, cols], fd_r, rtol=1e-6,
+                                   atol=1e-6 * np.abs(fd_r).max())
+        np.testing.assert_allclose(-C[k][:, cols], fd_v, rtol=1e-6,
+                                   atol=1e-6 * np.abs(fd_v).max())
+        # rotations do not enter
+        assert np.all(K[k][:, 3:6] == 0.0) and np.all(K[k][:, 9:12] == 0.0)
+        # total = trapezoid of the intensities k D pe - c D ramp vz
+        qi = []
+        for a in range(2):
+            pe, _, ramp = contact_law(zb - r[k + a, 2])
+            qi.append(3e6 * D[k] * pe - 3e5 * D[k] * ramp * v[k + a, 2])
+        assert Q[k, 2] + Q[k, 8] == pytest.approx(0.5 * L[k] * (qi[0] + qi[1]), rel=1e-12)
+
+
+def test_seabed_contact_cancels_weight_on_flat_seabed():
+    """A body resting flat (both nodes at the same penetration, reaction = weight) gets
+    from the seabed exactly the weight's consistent loads with the opposite sign, moments
+    included: no fictitious bending on the seabed."""
+    zb = -50.0
+    w, D, k_bed = 669.0, 0.2731, 1e5  # soft: the static penetration is past the band
+    pen = w / (k_bed * D) + 0.5 * CONTACT_SMOOTHING  # q = k D (pen - delta/2) = w exactly
+    assert pen > CONTACT_SMOOTHING
+    r = np.array([[0.0, 0.0, zb - pen], [18.35, 0.0, zb - pen], [36.7, 0.0, zb - pen]])
+    L = np.array([18.35, 18.35])
+    Qs, _, _ = seabed_contact(r, np.zeros_like(r), L, np.full(2, D), zb, k_bed, 0.0)
+    Qw, _ = distributed_loads(r, L, np.full(2, w), np.full(2, D), np.zeros(2), np.zeros(2),
+                              0.0, np.zeros(0), np.zeros((0, 3)), 1.0)
+    np.testing.assert_allclose(Qs + Qw, 0.0, atol=1e-9 * w * L[0] ** 2)
+    assert abs(Qs[0, 4]) > 0.05 * w * L[0] ** 2  # the moments are there, and cancel

@@ -23,7 +23,7 @@ import pytest
 from pipeline_fmu import load_scene, solve_statics
 from pipeline_fmu.catenary import solve_catenary
 from pipeline_fmu.line import build_line
-from pipeline_fmu.loads import seabed_loads
+from pipeline_fmu.loads import seabed_contact
 from pipeline_fmu.scene import scene_from_dict
 from pipeline_fmu.statics import StaticsConvergenceError
 from reference.elastica import cantilever_tip_load_elliptic, paper_example, solve_elastica
@@ -295,15 +295,15 @@ def test_straight_single_increment_same_answer_or_raises(name):
 # ============================================================ global equilibrium
 def seabed_force(name: str, positions: np.ndarray) -> float:
     """Vertical force of the seabed on the line at the solved positions. The contact law is
-    the package's own (pipeline_fmu.loads.seabed_loads: k D times a smoothed penetration per
-    unit length, over each node's tributary length; the static penetration, ~0.8 mm, lies
-    inside its 1 mm smoothing zone), so this checks the force bookkeeping (reactions vs
-    applied loads), not the law itself."""
+    the package's own (pipeline_fmu.loads.seabed_contact: k D times a smoothed penetration per
+    unit length, linear along each body), so this checks the force bookkeeping (reactions
+    vs applied loads), not the law itself."""
     sc = scene(name)
     model = build_line(sc, bodies=positions.shape[0] - 1)
-    Q, _ = seabed_loads(np.ascontiguousarray(positions), model.node_diameter, model.node_length,
-                        model.seabed_z, sc.environment.seabed.stiffness)
-    return float(np.sum(Q[:, 2]))
+    pos = np.ascontiguousarray(positions)
+    Q, _, _ = seabed_contact(pos, np.zeros_like(pos), model.L, model.diameter,
+                             model.seabed_z, sc.environment.seabed.stiffness, 0.0)
+    return float(np.sum(Q[:, 2]) + np.sum(Q[:, 8]))
 
 
 def total_weight(name: str) -> float:
@@ -352,12 +352,14 @@ def test_riser_global_equilibrium():
 
 
 def test_straight_start_folding_is_not_reported_as_converged():
-    """From a straight start on a coarse mesh (25 bodies of 73 m) Newton lands in a folded
-    state: the line in -229 MN compression with a body pointing backwards. It satisfies the
-    equations, but it is no pipe; the solver must say so instead of returning it."""
+    """From a straight start in 2 load increments on a coarse mesh (25 bodies of 73 m)
+    Newton lands in a folded state: a body stretched by 7 %. It satisfies the equations,
+    but it is no pipe; the solver must say so instead of returning it. (With the seabed
+    reaction lumped at the nodes this happened even with 10 increments; with it
+    distributed over the bodies, 3 or more increments reach the true equilibrium.)"""
     scene = load_scene(MODELS / "scr_1000m.toml")
     with pytest.raises(StaticsConvergenceError, match="inadmissible"):
-        solve_statics(scene, bodies=25, init="straight", increments=10)
+        solve_statics(scene, bodies=25, init="straight", increments=2)
     # the same mesh from the catenary start is fine
     res = solve_statics(scene, bodies=25)
     assert res.top_tension == pytest.approx(853.8e3, rel=5e-3)
