@@ -34,7 +34,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .rotations import d_jac_left_inv_T, jac_left_inv, log, skew
+from .rotations import _a_coef, d_jac_left_inv_T, jac_left_inv, log, skew
 
 
 @njit(cache=True)
@@ -106,40 +106,167 @@ def elastic_coordinates(ri, Ri, rj, Rj, L):
 @njit(cache=True)
 def body_state(ri, Ri, rj, Rj, L, EA, EIy, EIz, GJ):
     """Internal force g (12), tangent Kt (12x12) and the modal force f = dV/dq_e (6, local:
-    [n; m], the force and moment conjugate to the tip displacement and rotation)."""
-    q, d = elastic_coordinates(ri, Ri, rj, Rj, L)
-    psi = q[3:].copy()
-    f, Ke = modal_forces(q, L, EA, EIy, EIz, GJ)
-    n = f[:3].copy()
-    m = f[3:].copy()
+    [n; m], the force and moment conjugate to the tip displacement and rotation).
 
-    Jinv = jac_left_inv(psi)
-    N = Ri @ n
-    M = Ri @ (Jinv.T @ m)
+    The same algebra as :func:`modal_forces` and :func:`interface_B` (the readable form),
+    written in scalar loops: this runs once per body and Newton iteration, and at 3x3 and
+    6x12 the allocations and BLAS calls of the matrix form cost ten times the arithmetic.
+    tests/test_body.py checks g against the energy of an independent oracle and Kt
+    against finite differences of g."""
+    d = np.empty(3)
+    u = np.empty(3)
+    for i in range(3):
+        d[i] = rj[i] - ri[i]
+    for i in range(3):
+        u[i] = Ri[0, i] * d[0] + Ri[1, i] * d[1] + Ri[2, i] * d[2]
+    Rrel = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            Rrel[i, j] = Ri[0, i] * Rj[0, j] + Ri[1, i] * Rj[1, j] + Ri[2, i] * Rj[2, j]
+    psi = log(Rrel)
+    q = np.empty(6)
+    q[0] = u[0] - L
+    q[1] = u[1]
+    q[2] = u[2]
+    q[3] = psi[0]
+    q[4] = psi[1]
+    q[5] = psi[2]
+
+    # modal force f = N a + Kb q and Hessian H = EA/L a a^T + N G0 + Kb
+    G0 = bowing_matrix(L)
+    Kb = bending_stiffness(L, EIy, EIz, GJ)
+    a = np.empty(6)
+    qGq = 0.0
+    for i in range(6):
+        acc = 0.0
+        for j in range(6):
+            acc += G0[i, j] * q[j]
+        a[i] = acc
+        qGq += q[i] * acc
+    e = q[0] + 0.5 * qGq
+    a[0] += 1.0
+    Nax = EA * e / L
+    f = np.empty(6)
+    H = np.empty((6, 6))
+    for i in range(6):
+        acc = 0.0
+        for j in range(6):
+            acc += Kb[i, j] * q[j]
+            H[i, j] = (EA / L) * a[i] * a[j] + Nax * G0[i, j] + Kb[i, j]
+        f[i] = Nax * a[i] + acc
+
+    # J^-1(psi) = I - psi~/2 + c (psi psi^T - |psi|^2 I)
+    pp = psi[0] * psi[0] + psi[1] * psi[1] + psi[2] * psi[2]
+    c, cp_th = _a_coef(np.sqrt(pp))
+    Jinv = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            Jinv[i, j] = c * psi[i] * psi[j] + ((1.0 - c * pp) if i == j else 0.0)
+    Jinv[0, 1] += 0.5 * psi[2]
+    Jinv[0, 2] -= 0.5 * psi[1]
+    Jinv[1, 0] -= 0.5 * psi[2]
+    Jinv[1, 2] += 0.5 * psi[0]
+    Jinv[2, 0] += 0.5 * psi[1]
+    Jinv[2, 1] -= 0.5 * psi[0]
+    m = f[3:]
+    Nw = np.empty(3)
+    Mw = np.empty(3)
+    Jm = np.empty(3)
+    for i in range(3):
+        Nw[i] = Ri[i, 0] * f[0] + Ri[i, 1] * f[1] + Ri[i, 2] * f[2]
+        Jm[i] = Jinv[0, i] * m[0] + Jinv[1, i] * m[1] + Jinv[2, i] * m[2]
+    for i in range(3):
+        Mw[i] = Ri[i, 0] * Jm[0] + Ri[i, 1] * Jm[1] + Ri[i, 2] * Jm[2]
     g = np.empty(12)
-    g[0:3] = -N
-    g[3:6] = -(np.cross(d, N)) - M
-    g[6:9] = N
-    g[9:12] = M
+    dN0 = d[1] * Nw[2] - d[2] * Nw[1]
+    dN1 = d[2] * Nw[0] - d[0] * Nw[2]
+    dN2 = d[0] * Nw[1] - d[1] * Nw[0]
+    g[0], g[1], g[2] = -Nw[0], -Nw[1], -Nw[2]
+    g[3], g[4], g[5] = -dN0 - Mw[0], -dN1 - Mw[1], -dN2 - Mw[2]
+    g[6], g[7], g[8] = Nw[0], Nw[1], Nw[2]
+    g[9], g[10], g[11] = Mw[0], Mw[1], Mw[2]
 
-    B = interface_B(Ri, d, psi)
-    JR = B[3:6, 9:12].copy()
-    dt = skew(d)
-    Kt = B.T @ Ke @ B
+    # B (6x12) of interface_B: rows u = [-Ri^T, Ri^T d~, Ri^T, 0], rows psi = [0, -JR, 0, JR]
+    B = np.zeros((6, 12))
+    JR = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            B[i, j] = -Ri[j, i]
+            B[i, 6 + j] = Ri[j, i]
+            JR[i, j] = Jinv[i, 0] * Ri[j, 0] + Jinv[i, 1] * Ri[j, 1] + Jinv[i, 2] * Ri[j, 2]
+            B[3 + i, 3 + j] = -JR[i, j]
+            B[3 + i, 9 + j] = JR[i, j]
+    for i in range(3):  # (Ri^T d~)[i, :] = (Ri[:, i] x ...) : row i = -(d x Ri[:, i])^T
+        c0 = Ri[1, i] * d[2] - Ri[2, i] * d[1]
+        c1 = Ri[2, i] * d[0] - Ri[0, i] * d[2]
+        c2 = Ri[0, i] * d[1] - Ri[1, i] * d[0]
+        B[i, 3], B[i, 4], B[i, 5] = c0, c1, c2
+    HB = np.zeros((6, 12))
+    for i in range(6):
+        for k in range(6):
+            h = H[i, k]
+            if h != 0.0:
+                for j in range(12):
+                    HB[i, j] += h * B[k, j]
+    Kt = np.zeros((12, 12))
+    for k in range(6):
+        for i in range(12):
+            b = B[k, i]
+            if b != 0.0:
+                for j in range(12):
+                    Kt[i, j] += b * HB[k, j]
 
-    # geometric part: derivative of B^T f at fixed f
-    Nt = skew(N)
-    Mt = skew(M)
-    E = Ri @ d_jac_left_inv_T(psi, m) @ JR
-    Kt[0:3, 3:6] += Nt
-    Kt[3:6, 0:3] += -Nt
-    Kt[3:6, 3:6] += dt @ Nt + Mt + E
-    Kt[3:6, 6:9] += Nt
-    Kt[3:6, 9:12] += -E
-    Kt[6:9, 3:6] += -Nt
-    Kt[9:12, 3:6] += -Mt - E
-    Kt[9:12, 9:12] += E
+    # geometric part: derivative of B^T f at fixed f (see interface_B for the blocks)
+    # Dm = d(J^-T(psi) m)/dpsi (rotations.d_jac_left_inv_T), E = Ri Dm JR
+    pm = psi[0] * m[0] + psi[1] * m[1] + psi[2] * m[2]
+    Dm = np.empty((3, 3))
+    for i in range(3):
+        ppm = psi[i] * pm - m[i] * pp
+        for j in range(3):
+            Dm[i, j] = ppm * psi[j] * cp_th + c * ((pm if i == j else 0.0) + psi[i] * m[j]
+                                                  - 2.0 * m[i] * psi[j])
+    Dm[0, 1] += 0.5 * m[2]
+    Dm[0, 2] -= 0.5 * m[1]
+    Dm[1, 0] -= 0.5 * m[2]
+    Dm[1, 2] += 0.5 * m[0]
+    Dm[2, 0] += 0.5 * m[1]
+    Dm[2, 1] -= 0.5 * m[0]
+    T = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            T[i, j] = Dm[i, 0] * JR[0, j] + Dm[i, 1] * JR[1, j] + Dm[i, 2] * JR[2, j]
+    E = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            E[i, j] = Ri[i, 0] * T[0, j] + Ri[i, 1] * T[1, j] + Ri[i, 2] * T[2, j]
+    dN = d[0] * Nw[0] + d[1] * Nw[1] + d[2] * Nw[2]
+    for i in range(3):
+        for j in range(3):
+            # skew(N)[i, j] = -eps_ijk N_k ; d~ N~ = N d^T - (d.N) I
+            Nt = _skew_entry(Nw, i, j)
+            Mt = _skew_entry(Mw, i, j)
+            dtNt = Nw[i] * d[j] - (dN if i == j else 0.0)
+            Kt[i, 3 + j] += Nt
+            Kt[3 + i, j] -= Nt
+            Kt[3 + i, 3 + j] += dtNt + Mt + E[i, j]
+            Kt[3 + i, 6 + j] += Nt
+            Kt[3 + i, 9 + j] -= E[i, j]
+            Kt[6 + i, 3 + j] -= Nt
+            Kt[9 + i, 3 + j] += -Mt - E[i, j]
+            Kt[9 + i, 9 + j] += E[i, j]
     return g, Kt, f
+
+
+@njit(cache=True)
+def _skew_entry(v, i, j):
+    """(v~)[i, j]."""
+    if i == j:
+        return 0.0
+    if i == 0:
+        return -v[2] if j == 1 else v[1]
+    if i == 1:
+        return v[2] if j == 0 else -v[0]
+    return -v[1] if j == 0 else v[0]
 
 
 @njit(cache=True)

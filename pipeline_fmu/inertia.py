@@ -29,7 +29,7 @@ import numpy as np
 from numba import njit
 
 from .body import elastic_coordinates, interface_B
-from .rotations import d_jac_left_inv_T, jac_left_inv, skew
+from .rotations import _a_coef, d_jac_left_inv_T, jac_left_inv, log, skew
 
 _GX = np.array([-0.8611363115940526, -0.3399810435848563, 0.3399810435848563,
                 0.8611363115940526])
@@ -184,65 +184,152 @@ def reference_gauss_data(L: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 @njit(cache=True)
+def _mv(A, x, out):
+    """out = A x for 3x3 A (scalar code: BLAS calls dominate at this size)."""
+    for i in range(3):
+        out[i] = A[i, 0] * x[0] + A[i, 1] * x[1] + A[i, 2] * x[2]
+
+
+@njit(cache=True)
+def _mtv(A, x, out):
+    """out = A^T x for 3x3 A."""
+    for i in range(3):
+        out[i] = A[0, i] * x[0] + A[1, i] * x[1] + A[2, i] * x[2]
+
+
+@njit(cache=True)
+def _jinv_apply(psi, a, x, out):
+    """out = J^-1(psi) x = x - psi x x / 2 + a psi x (psi x x) (J^-1 of rotations.py)."""
+    c1 = np.empty(3)
+    c2 = np.empty(3)
+    _cross(psi, x, c1)
+    _cross(psi, c1, c2)
+    for i in range(3):
+        out[i] = x[i] - 0.5 * c1[i] + a * c2[i]
+
+
+@njit(cache=True)
+def _shape_apply(s, L, x, out):
+    """out = Psi(s) x for the 3x6 mode shapes of :func:`mode_shapes`."""
+    H1 = 3.0 * s * s - 2.0 * s ** 3
+    H2 = L * (s ** 3 - s * s)
+    out[0] = s * x[0]
+    out[1] = H1 * x[1] + H2 * x[5]
+    out[2] = H1 * x[2] - H2 * x[4]
+
+
+@njit(cache=True)
 def chain_inertia_rotated(r, R, v, w, L, m, ma, M0, Pg, LgT, qv):
     """Fast inertia, the paper's eq. 25: M = [R_i] M_FEM [R_i]^T per body (M0 (N,12,12)
     from :func:`reference_mass`), and the quadratic velocity force from the exact
     acceleration field (as in :func:`body_inertia`) projected with the undeformed shapes
-    (Pg (N,4,3,6), LgT (N,4,12,3) from :func:`reference_gauss_data`). Differs from
-    :func:`body_inertia` by terms of the order of the elastic deformation within a body."""
+    (LgT (N,4,12,3) from :func:`reference_gauss_data`; Pg is kept in the signature for
+    callers, the shapes are applied in closed form). Differs from :func:`body_inertia` by
+    terms of the order of the elastic deformation within a body. Written in scalar code
+    on 3-vectors: it runs once per body and Newton iteration, and small-matrix products
+    through BLAS cost more than the arithmetic."""
     nb = L.shape[0]
     M = np.empty((nb, 12, 12))
     Qv = np.zeros((nb, 12))
     Rb = np.zeros((12, 12))
+    d = np.empty(3)
+    qe = np.empty(6)
+    qde = np.empty(6)
+    qdde_v = np.empty(6)
+    psi = np.empty(3)
     c1 = np.empty(3)
     c2 = np.empty(3)
+    t3 = np.empty(3)
+    t4 = np.empty(3)
+    phid = np.empty(3)
+    psid = np.empty(3)
+    wl = np.empty(3)
+    p = np.empty(3)
+    Pq = np.empty(3)
     avl = np.empty(3)
+    ql = np.empty(12)
+    Rrel = np.empty((3, 3))
     for k in range(nb):
-        Ri = np.ascontiguousarray(R[k])
+        Ri = R[k]
+        Rj = R[k + 1]
         for a in range(4):
             Rb[3 * a:3 * a + 3, 3 * a:3 * a + 3] = Ri
         M[k] = Rb @ M0[k] @ Rb.T
         if not qv:
             continue
-        RiT = Ri.T.copy()
-        qe, d = elastic_coordinates(r[k], Ri, r[k + 1], R[k + 1], L[k])
-        psi = qe[3:].copy()
-        B = interface_B(Ri, d, psi)
-        qd = np.empty(12)
-        qd[0:3] = v[k]
-        qd[3:6] = w[k]
-        qd[6:9] = v[k + 1]
-        qd[9:12] = w[k + 1]
-        qde = B @ qd
+        Lk = L[k]
+        for i in range(3):
+            d[i] = r[k + 1, i] - r[k, i]
+        _mtv(Ri, d, t3)
+        qe[0] = t3[0] - Lk
+        qe[1] = t3[1]
+        qe[2] = t3[2]
+        for i in range(3):
+            for j in range(3):
+                Rrel[i, j] = Ri[0, i] * Rj[0, j] + Ri[1, i] * Rj[1, j] + Ri[2, i] * Rj[2, j]
+        lg = log(Rrel)
+        for i in range(3):
+            psi[i] = lg[i]
+            qe[3 + i] = lg[i]
+        a_coef, ap_th = _a_coef(np.sqrt(psi[0] ** 2 + psi[1] ** 2 + psi[2] ** 2))
         wi = w[k]
         wj = w[k + 1]
-        qdde_v = np.empty(6)
+        # qd_e = B qd: [R_i^T (v_j - v_i + d x w_i); J^-1 R_i^T (w_j - w_i)]
+        _cross(d, wi, c1)
+        for i in range(3):
+            t3[i] = v[k + 1, i] - v[k, i] + c1[i]
+            t4[i] = wj[i] - wi[i]
+        _mtv(Ri, t3, c2)
+        qde[0], qde[1], qde[2] = c2[0], c2[1], c2[2]
+        _mtv(Ri, t4, phid)
+        _jinv_apply(psi, a_coef, phid, psid)
+        qde[3], qde[4], qde[5] = psid[0], psid[1], psid[2]
+        # velocity part of qdd_e
         _cross(wi, d, c1)
         _cross(wi, c1, c2)
-        _cross(wi, v[k + 1] - v[k], c1)
-        qdde_v[:3] = RiT @ (c2 - 2.0 * c1)
-        phid = RiT @ (wj - wi)
-        Jinv = jac_left_inv(psi)
+        for i in range(3):
+            t4[i] = v[k + 1, i] - v[k, i]
+        _cross(wi, t4, c1)
+        for i in range(3):
+            t3[i] = c2[i] - 2.0 * c1[i]
+        _mtv(Ri, t3, c1)
+        qdde_v[0], qdde_v[1], qdde_v[2] = c1[0], c1[1], c1[2]
         _cross(wi, wj, c1)
-        qdde_v[3:] = -(Jinv @ (RiT @ c1)) \
-            + (d_jac_left_inv_T(psi, phid) + skew(phid)) @ (Jinv @ phid)
-        wl = RiT @ wi
+        _mtv(Ri, c1, t3)
+        _jinv_apply(psi, a_coef, t3, t4)
+        # d(J^-T(psi) m)/dpsi at m = phid (rotations.d_jac_left_inv_T), applied to psid
+        pm = psi[0] * phid[0] + psi[1] * phid[1] + psi[2] * phid[2]
+        pp = psi[0] ** 2 + psi[1] ** 2 + psi[2] ** 2
+        px = psi[0] * psid[0] + psi[1] * psid[1] + psi[2] * psid[2]
+        mx = phid[0] * psid[0] + phid[1] * psid[1] + phid[2] * psid[2]
+        _cross(phid, psid, c2)
+        for i in range(3):
+            ppm = psi[i] * pm - phid[i] * pp
+            qdde_v[3 + i] = (-t4[i] + 0.5 * c2[i] + ppm * px * ap_th
+                             + a_coef * (pm * psid[i] + psi[i] * mx - 2.0 * phid[i] * px))
+        _mtv(Ri, wi, wl)
         mt = m[k] + ma[k]
-        ql = np.zeros(12)
+        for i in range(12):
+            ql[i] = 0.0
         for g in range(4):
             s = 0.5 * (_GX[g] + 1.0)
-            wgt = 0.5 * _GW[g] * L[k]
-            P = Pg[k, g]
-            p = P @ qe
-            p[0] += s * L[k]
+            wgt = 0.5 * _GW[g] * Lk
+            _shape_apply(s, Lk, qe, p)
+            p[0] += s * Lk
             _cross(wl, p, c1)
             _cross(wl, c1, c2)
-            _cross(wl, P @ qde, c1)
-            avl[:] = c2 + 2.0 * c1 + P @ qdde_v
-            avl[0] *= wgt * m[k]
-            avl[1] *= wgt * mt
-            avl[2] *= wgt * mt
-            ql += LgT[k, g] @ avl
+            _shape_apply(s, Lk, qde, Pq)
+            _cross(wl, Pq, c1)
+            _shape_apply(s, Lk, qdde_v, Pq)
+            avl[0] = (c2[0] + 2.0 * c1[0] + Pq[0]) * wgt * m[k]
+            avl[1] = (c2[1] + 2.0 * c1[1] + Pq[1]) * wgt * mt
+            avl[2] = (c2[2] + 2.0 * c1[2] + Pq[2]) * wgt * mt
+            LT = LgT[k, g]
+            for i in range(12):
+                ql[i] += LT[i, 0] * avl[0] + LT[i, 1] * avl[1] + LT[i, 2] * avl[2]
         for a in range(4):
-            Qv[k, 3 * a:3 * a + 3] = Ri @ ql[3 * a:3 * a + 3]
+            _mv(Ri, ql[3 * a:3 * a + 3], c1)
+            Qv[k, 3 * a] = c1[0]
+            Qv[k, 3 * a + 1] = c1[1]
+            Qv[k, 3 * a + 2] = c1[2]
     return M, Qv
