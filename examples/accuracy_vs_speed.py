@@ -60,19 +60,23 @@ Our sweep (not the full cross product):
 
 MoorDyn (MoorDyn-C through pipeline_fmu.peer_moordyn, RK2, dynamic-relaxation initial
 condition) on the same scene and motion: 25/50/100/200/400 segments, each with a dtM
-ladder of 0.5/0.8/1/1.25/1.6/2/2.5 x its estimated stability limit (min(segment length /
+ladder of 0.5/1/1.25/1.6/2/2.5 x its estimated stability limit (min(segment length /
 axial wave speed, 2 / seabed damping rate)), run from fine to coarse up to and including
 the first failing step. Driver: the coupled point is moved every 0.01 s with the secant
 velocity (pipeline_fmu.peer_moordyn.secant_driver). MoorDyn has no tensioner: on
-jlay_barge its coupled point follows our reference's top-node track (the hang-off motion
-plus the tensioner stroke), and its top tension is the force along the (vessel-turned)
-tensioner axis. Its key outputs: top tension from the force on the coupled point (the
+jlay_barge its coupled point follows our top-node track (the hang-off motion plus the
+tensioner stroke): the reference's if it is cached, else that of a run of ours at 100
+bodies, dt 0.02 s (cached in accuracy_vs_speed_track_<case>.npz; the row's reason says
+which), and its top tension is the force along the (vessel-turned) tensioner axis. Its key outputs: top tension from the force on the coupled point (the
 force magnitude; on the tensioner case its axial component), bending moment = EI x
 MoorDyn's node curvature, touchdown from the node positions (first node below the seabed,
 linearly interpolated along the unstretched arc length), RMS of the dynamic top tension.
 
 Timing: wall time of the stepping only (statics / MoorDyn's initial condition excluded,
-reported as init_s); median of 3 repeats after a JIT warm-up run of the same integrator,
+reported as init_s), and the CPU time of this process over the same stepping (cpu_s,
+time.process_time: on a shared machine whose other tenants take CPU the wall time
+inflates, the CPU time does not; ours includes setting up the Simulation object); median
+of 3 repeats after a JIT warm-up run of the same integrator,
 solver and discretisation options; a run whose first repeat (MoorDyn: stepping + init)
 takes > 30 s is timed once (repeats = 1, timing_note says so).
 
@@ -132,7 +136,7 @@ SINGLE_REPEAT_ABOVE = 30.0  # s: a run whose first repeat takes longer is timed 
 REPEATS = 3
 MD_DT_OUT = 0.01  # s: MoorDyn coupling interval (secant-velocity driver)
 MD_SEGMENTS = (25, 50, 100, 200, 400)
-MD_LADDER = (0.5, 0.8, 1.0, 1.25, 1.6, 2.0, 2.5)  # x the estimated stability limit
+MD_LADDER = (0.5, 1.0, 1.25, 1.6, 2.0, 2.5)  # x the estimated stability limit
 BARGE_WINDOW = (140.0, 200.0)  # s of the barge record; the first 10 s are the fade-in
 BARGE_RAMP = 10.0  # s
 MAX_REF_BODIES = 800
@@ -267,7 +271,7 @@ class Setting:
 
 
 CSV_COLUMNS = (["case", "code", "family", "bodies_or_segments", "dt", "integrator", "rho_inf",
-                "solver", "grading", "planar", "dt_fraction", "wall_s", "repeats",
+                "solver", "grading", "planar", "dt_fraction", "wall_s", "cpu_s", "repeats",
                 "timing_note", "init_s", "steps", "newton_per_step"]
                + list(KEYS) + [f"err_{k}" for k in KEYS]
                + ["worst_error", "worst_error_own", "status", "reason"])
@@ -399,8 +403,8 @@ def run_ours(case: Case, s: Setting, repeats: int = REPEATS, keep_result: bool =
                rho_inf=s.rho_inf if s.integrator == "generalized-alpha" else math.nan,
                solver=s.solver, grading=s.grading, planar=s.planar,
                dt_fraction=s.dt_fraction if s.dt_fraction is not None else math.nan,
-               wall_s=math.nan, repeats=0, timing_note="", init_s=math.nan, steps=0,
-               newton_per_step=math.nan, status="run", reason="")
+               wall_s=math.nan, cpu_s=math.nan, repeats=0, timing_note="", init_s=math.nan,
+               steps=0, newton_per_step=math.nan, status="run", reason="")
     for k in KEYS:
         row[k] = math.nan
     try:
@@ -413,8 +417,9 @@ def run_ours(case: Case, s: Setting, repeats: int = REPEATS, keep_result: bool =
         return row, None
     warm_up(case, s)
     sc = scene_variant(case.scene, s.grading, s.planar)
-    walls, res = [], None
+    walls, cpus, res = [], [], None
     for k in range(repeats):
+        c0 = time.process_time()
         try:
             res = simulate(sc, case.motion, case.duration, dt=dt, bodies=s.bodies,
                            integrator=s.integrator,
@@ -429,12 +434,14 @@ def run_ours(case: Case, s: Setting, repeats: int = REPEATS, keep_result: bool =
                 row["steps"] = part.steps
             row["repeats"] = 1
             return row, None
+        cpus.append(time.process_time() - c0)
         walls.append(res.wall_time)
         if res.wall_time > SINGLE_REPEAT_ABOVE:
             row["timing_note"] = f"timed once (first repeat {res.wall_time:.1f} s > " \
                                  f"{SINGLE_REPEAT_ABOVE:g} s)"
             break
     row["wall_s"] = statistics.median(walls)
+    row["cpu_s"] = statistics.median(cpus)
     row["repeats"] = len(walls)
     if not row["timing_note"]:
         row["timing_note"] = f"median of {len(walls)}"
@@ -485,9 +492,11 @@ def _ladder_changes(values: list[KeyOutputs]) -> dict[str, float]:
     return relative_errors(values[-2], values[-1])
 
 
-def compute_reference(case: Case, suffix: str) -> dict:
-    """Run the ladders until the two finest rungs of each change every (compared) key
-    output by < REF_TOL %, save and return the reference dict."""
+def compute_reference(case: Case, suffix: str, extend: bool = True) -> dict:
+    """Run the ladders (body ladder at the finest dt, dt ladder at the most bodies); with
+    ``extend``, refine (bodies x 2, dt / 2, only the runs the check needs) until the two
+    finest rungs of each change every compared key output by < REF_TOL %, at most 3 times
+    and within MAX_REF_BODIES / MIN_REF_DT. Save and return the reference dict."""
     bodies = list(case.ref_bodies)
     dts = list(case.ref_dts)  # coarse to fine
     runs: dict[tuple[int, float], dict] = {}
@@ -501,7 +510,8 @@ def compute_reference(case: Case, suffix: str) -> dict:
             if row["status"] == "failed":
                 raise SystemExit(f"{case.name}: reference ladder run {b} bodies dt {h} failed:"
                                  f" {row['reason']}")
-            runs[(b, h)], results[(b, h)] = row, res
+            runs[(b, h)] = row
+            results[(b, h)] = (res.time.copy(), res.position[:, 0, :].copy())
             log(f"  [{case.name}] reference ladder {b} bodies dt {h:g} s: wall "
                 f"{row['wall_s']:.1f} s, " + ", ".join(f"{k} {row[k]:.6g}" for k in KEYS))
         return runs[(b, h)]
@@ -509,13 +519,23 @@ def compute_reference(case: Case, suffix: str) -> dict:
     def ko(row):
         return KeyOutputs(**{k: row[k] for k in KEYS})
 
-    for _ in range(4):
-        bl = [ko(get(b, dts[-1])) for b in bodies]
-        dl = [ko(get(bodies[-1], h)) for h in dts]
-        skip = degenerate_keys(bl[-1])
-        cb, cd = _ladder_changes(bl), _ladder_changes(dl)
+    for b in bodies:  # the full ladders once
+        get(b, dts[-1])
+    for h in dts:
+        get(bodies[-1], h)
+
+    def changes():
+        """Check of the two finest rungs: only these three runs are needed."""
+        fine = ko(get(bodies[-1], dts[-1]))
+        skip = degenerate_keys(fine)
+        cb = _ladder_changes([ko(get(bodies[-2], dts[-1])), fine])
+        cd = _ladder_changes([ko(get(bodies[-1], dts[-2])), fine])
         bad_b = any(cb[k] >= REF_TOL for k in KEYS if k not in skip and math.isfinite(cb[k]))
         bad_d = any(cd[k] >= REF_TOL for k in KEYS if k not in skip and math.isfinite(cd[k]))
+        return skip, cb, cd, bad_b, bad_d
+
+    for _ in range(3 if extend else 0):
+        skip, cb, cd, bad_b, bad_d = changes()
         if not (bad_b or bad_d):
             break
         grew = False
@@ -527,22 +547,19 @@ def compute_reference(case: Case, suffix: str) -> dict:
             grew = True
         if not grew:
             break
+        log(f"  [{case.name}] not converged to {REF_TOL} %: refining to {bodies[-1]} bodies, "
+            f"dt {dts[-1]:g} s")
     ref_row = get(bodies[-1], dts[-1])
     ref_res = results[(bodies[-1], dts[-1])]
-    bl = [ko(get(b, dts[-1])) for b in bodies]
-    dl = [ko(get(bodies[-1], h)) for h in dts]
-    skip = degenerate_keys(bl[-1])
-    cb, cd = _ladder_changes(bl), _ladder_changes(dl)
-    passed = all(c[k] < REF_TOL for c in (cb, cd) for k in KEYS
-                 if k not in skip and math.isfinite(c[k]))
+    skip, cb, cd, bad_b, bad_d = changes()
+    passed = not (bad_b or bad_d)
     ladder = [dict(bodies=b, dt=h, wall=r["wall_s"], **{k: r[k] for k in KEYS})
               for (b, h), r in runs.items()]
     ref = dict(case=case.name, bodies=bodies[-1], dt=dts[-1], key=ko(ref_row),
                skip=skip, body_ladder=bodies, dt_ladder=dts, change_bodies=cb,
                change_dt=cd, passed=passed, version=code_version(),
                settings="generalized-alpha rho_inf 0.8, riccati, planar off, uniform",
-               ladder=ladder, top_time=ref_res.time.copy(),
-               top_position=ref_res.position[:, 0, :].copy(),
+               ladder=ladder, top_time=ref_res[0], top_position=ref_res[1],
                compute_time=time.perf_counter() - t_start, duration=case.duration,
                t_from=case.t_from)
     save_reference(ref, reference_path(case, suffix))
@@ -619,7 +636,7 @@ def get_reference(case: Case, suffix: str, recompute: bool, allow_new: bool) -> 
     if not allow_new:
         return None
     log(f"  computing the reference of {case.name} ...")
-    return compute_reference(case, suffix)
+    return compute_reference(case, suffix, extend=not suffix.endswith("quick"))
 
 
 # ----------------------------------------------------------------------------------------
@@ -744,8 +761,8 @@ def skipped_row(case: Case, s: Setting, est: float) -> dict:
                rho_inf=s.rho_inf if s.integrator == "generalized-alpha" else math.nan,
                solver=s.solver, grading=s.grading, planar=s.planar,
                dt_fraction=s.dt_fraction if s.dt_fraction is not None else math.nan,
-               wall_s=math.nan, repeats=0, timing_note="", init_s=math.nan, steps=0,
-               newton_per_step=math.nan, status="skipped",
+               wall_s=math.nan, cpu_s=math.nan, repeats=0, timing_note="", init_s=math.nan,
+               steps=0, newton_per_step=math.nan, status="skipped",
                reason=f"budget: estimated {est:.0f} s with repeats")
     for k in KEYS:
         row[k] = math.nan
@@ -851,18 +868,46 @@ def tensioner_axis_fn(case: Case) -> Callable[[np.ndarray], np.ndarray] | None:
     return f
 
 
-def md_driver(case: Case, ref: dict | None):
-    """The secant-velocity driver of the coupled point. Pinned top: the hang-off motion.
-    Tensioner top: our reference's top-node track (MoorDyn has no tensioner), cubic
-    spline between its samples; None if there is no reference."""
+TRACK_SETTING = (100, 0.02)  # bodies, dt [s]: our run whose top-node track drives MoorDyn
+# on a tensioner case when there is no cached reference
+
+
+def top_track(case: Case, ref: dict | None, suffix: str) -> tuple[np.ndarray, np.ndarray, str]:
+    """Our top-node track (time (n,) [s], position (n, 3) [m], label): the reference's if
+    there is one, else a run at TRACK_SETTING (cached in
+    accuracy_vs_speed_track_<case><suffix>.npz)."""
+    if ref is not None:
+        return (ref["top_time"], ref["top_position"],
+                f"our reference's top-node track ({ref['bodies']} bodies, dt {ref['dt']:g} s)")
+    b, h = TRACK_SETTING
+    path = RESULTS / f"accuracy_vs_speed_track_{case.name}{suffix}.npz"
+    if path.exists():
+        z = np.load(path)
+        if float(z["duration"]) >= case.duration - 1e-9:
+            return z["time"], z["position"], str(z["label"])
+    log(f"  [{case.name}] computing our top-node track ({b} bodies, dt {h} s) to drive MoorDyn")
+    row, res = run_ours(case, Setting("track", b, h), repeats=1, keep_result=True)
+    if res is None:
+        raise SystemExit(f"{case.name}: the top-node track run failed: {row['reason']}")
+    label = f"our top-node track at {b} bodies, dt {h:g} s (no reference yet)"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    np.savez_compressed(path, time=res.time, position=res.position[:, 0, :], label=label,
+                        duration=case.duration)
+    return res.time, res.position[:, 0, :], label
+
+
+def md_driver(case: Case, ref: dict | None, suffix: str = "") -> tuple[Any, str]:
+    """(secant-velocity driver of the coupled point, note). Pinned top: the hang-off
+    motion. Tensioner top (MoorDyn has no tensioner): our top-node track
+    (:func:`top_track`), cubic spline between its samples."""
     if case.scene.top.type != "tensioner":
-        return secant_driver(case.motion, MD_DT_OUT, case.duration)
-    if ref is None:
-        return None
+        return secant_driver(case.motion, MD_DT_OUT, case.duration), ""
     from scipy.interpolate import CubicSpline
-    spline = CubicSpline(ref["top_time"], ref["top_position"], axis=0)
-    t_end = float(ref["top_time"][-1])
-    return secant_driver(lambda t: spline(np.minimum(t, t_end)), MD_DT_OUT, case.duration)
+    t, x, label = top_track(case, ref, suffix)
+    spline = CubicSpline(t, x, axis=0)
+    t_end = float(t[-1])
+    return (secant_driver(lambda tt: spline(np.minimum(tt, t_end)), MD_DT_OUT, case.duration),
+            f"driven along {label}")
 
 
 def md_key_outputs(out: dict, case: Case) -> KeyOutputs:
@@ -879,33 +924,37 @@ def md_key_outputs(out: dict, case: Case) -> KeyOutputs:
                                touchdown_excursion=k_n.touchdown_excursion)
 
 
-def run_md_row(case: Case, driver, segments: int, dtM: float, repeats: int = REPEATS) -> dict:
+def run_md_row(case: Case, driver, segments: int, dtM: float, repeats: int = REPEATS,
+               note: str = "") -> dict:
     """One MoorDyn run: median stepping wall time of ``repeats`` (one if stepping + init of
     the first > SINGLE_REPEAT_ABOVE), key outputs of the last repeat."""
     row = dict(case=case.name, code="moordyn", family=f"MoorDyn {segments} seg",
                bodies_or_segments=segments, dt=dtM, integrator="RK2 (MoorDyn-C)",
                rho_inf=math.nan, solver="", grading="uniform", planar="", dt_fraction=dtM /
-               moordyn_stability_limit(case.scene, segments), wall_s=math.nan, repeats=0,
-               timing_note="", init_s=math.nan, steps=int(round(case.duration / dtM)),
-               newton_per_step=math.nan, status="run", reason="")
+               moordyn_stability_limit(case.scene, segments), wall_s=math.nan,
+               cpu_s=math.nan, repeats=0, timing_note="", init_s=math.nan,
+               steps=int(round(case.duration / dtM)), newton_per_step=math.nan,
+               status="run", reason=note)
     for k in KEYS:
         row[k] = math.nan
-    walls, inits, out = [], [], None
+    walls, cpus, inits, out = [], [], [], None
     for k in range(repeats):
         out = run_moordyn(case.scene, driver, case.duration, segments, dtM, dt_out=MD_DT_OUT,
                           node_every=1)
         if out["status"] != "ok":
             row.update(status="failed", reason=out["status"][:400], repeats=1,
-                       init_s=out["init_time"], wall_s=out["wall_time"])
+                       init_s=out["init_time"], wall_s=out["wall_time"],
+                       cpu_s=out.get("cpu_time", math.nan))
             return row
         walls.append(out["wall_time"])
+        cpus.append(out.get("cpu_time", math.nan))
         inits.append(out["init_time"])
         if out["wall_time"] + out["init_time"] > SINGLE_REPEAT_ABOVE:
             row["timing_note"] = (f"timed once (stepping + init {out['wall_time']:.1f} + "
                                   f"{out['init_time']:.1f} s > {SINGLE_REPEAT_ABOVE:g} s)")
             break
-    row.update(wall_s=statistics.median(walls), init_s=statistics.median(inits),
-               repeats=len(walls))
+    row.update(wall_s=statistics.median(walls), cpu_s=statistics.median(cpus),
+               init_s=statistics.median(inits), repeats=len(walls))
     if not row["timing_note"]:
         row["timing_note"] = f"median of {len(walls)}"
     try:
@@ -915,20 +964,18 @@ def run_md_row(case: Case, driver, segments: int, dtM: float, repeats: int = REP
     return row
 
 
-def moordyn_sweep(case: Case, ref: dict | None, quick: bool, sink: Callable[[dict], None]
-                  ) -> list[dict]:
+def moordyn_sweep(case: Case, ref: dict | None, quick: bool, sink: Callable[[dict], None],
+                  suffix: str = "") -> list[dict]:
     """Every segment count's dtM ladder, fine to coarse, up to the first failure."""
     rows: list[dict] = []
-    driver = md_driver(case, ref)
-    if driver is None:
-        log(f"  [{case.name}] MoorDyn skipped: the tensioner case drives MoorDyn with our "
-            f"reference's top-node track, and there is no reference")
-        return rows
+    driver, note = md_driver(case, ref, suffix)
+    if note:
+        log(f"  [{case.name}] MoorDyn {note}")
     ref_key = compared_reference(ref) if ref else None
     for seg, ladder in md_ladders(case, quick):
         for dtM in ladder:
             a = time.perf_counter()
-            r = run_md_row(case, driver, seg, dtM)
+            r = run_md_row(case, driver, seg, dtM, note=note)
             r = classify(r, ref_key)
             rows.append(r)
             sink(r)
@@ -1034,12 +1081,15 @@ def report(rows: list[dict], refs: dict[str, dict | None], cases: list[str]) -> 
             f"({o['timing_note']}), worst {o['worst_error']:.3f} %" if o else "none"))
         log("  MoorDyn cheapest within 1 %: " + (
             f"{m['bodies_or_segments']} segments, dtM {m['dt'] * 1e3:.3g} ms: wall "
-            f"{m['wall_s']:.3f} s ({m['timing_note']}; init {m['init_s']:.2f} s), worst "
+            f"{m['wall_s']:.3f} s, CPU {fmt(m.get('cpu_s'), '.3f')} s ({m['timing_note']}; "
+            f"init {m['init_s']:.2f} s), worst "
             f"{m['worst_error']:.3f} %" if m else "none"))
         if o and m:
             ratio = o["wall_s"] / m["wall_s"]
-            log(f"  ratio ours/MoorDyn = {ratio:.3f} (target <= {TARGET_RATIO:.3f}): "
-                f"{'PASS' if ratio <= TARGET_RATIO else 'FAIL'}")
+            log(f"  ratio ours/MoorDyn (wall) = {ratio:.3f} (target <= {TARGET_RATIO:.3f}): "
+                f"{'PASS' if ratio <= TARGET_RATIO else 'FAIL'}; CPU: ours "
+                f"{fmt(o.get('cpu_s'), '.3f')} s, MoorDyn {fmt(m.get('cpu_s'), '.3f')} s, ratio "
+                f"{fmt(o.get('cpu_s', math.nan) / m.get('cpu_s', math.nan), '.3f')}")
         if md:
             errs = [r for r in md if math.isfinite(r["worst_error"])]
             if errs:
@@ -1215,7 +1265,7 @@ def main(argv=None) -> int:
                       grading="uniform", planar="off", dt_fraction=math.nan,
                       wall_s=next(q["wall"] for q in ref["ladder"]
                                   if q["bodies"] == ref["bodies"] and q["dt"] == ref["dt"]),
-                      repeats=1, timing_note=f"reference run, timed once (code "
+                      cpu_s=math.nan, repeats=1, timing_note=f"reference run, timed once (code "
                                              f"{ref['version']})",
                       init_s=math.nan, steps=int(round(case.duration / ref["dt"])),
                       newton_per_step=math.nan, status="reference",
@@ -1224,7 +1274,7 @@ def main(argv=None) -> int:
             sink(classify(rr, compared_reference(ref)))
         if run_md_part:
             log(f"  MoorDyn sweep ({n})")
-            moordyn_sweep(case, ref, args.quick, sink)
+            moordyn_sweep(case, ref, args.quick, sink, suffix)
             log(f"  [elapsed {time.perf_counter() - t_start:.0f} s]")
         if run_ours_part:
             if model is None:

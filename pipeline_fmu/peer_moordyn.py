@@ -284,7 +284,7 @@ def _simulate(moordyn, path: Path, move, n_out: int, dt_out: float, duration: fl
     ``curvature``); the time that sampling takes is measured and left out of
     ``out["wall_time"]`` (reported as ``out["sample_time"]``)."""
     system = None
-    sample_time = 0.0
+    sample_time = sample_cpu = 0.0
     move = _guarded(move)
     try:
         t0 = time.perf_counter()
@@ -308,16 +308,16 @@ def _simulate(moordyn, path: Path, move, n_out: int, dt_out: float, duration: fl
 
         n_nodes = int(moordyn.GetLineN(line)) + 1 if node_every > 0 else 0
 
-        def record_nodes(t: float) -> float:
-            a = time.perf_counter()
-            import cmoordyn as cm
+        def record_nodes(t: float) -> tuple[float, float]:
+            a, ac = time.perf_counter(), time.process_time()
+            import cmoordyn as cm  # noqa: F811
             # MoorDyn's node 0 is the anchor (AttachA): reversed, so index 0 is our top
             pos = [cm.line_get_node_pos(line, i) for i in range(n_nodes - 1, -1, -1)]
             cur = [cm.line_get_node_curv(line, i) for i in range(n_nodes - 1, -1, -1)]
             nodes["time"].append(t)
             nodes["position"].append(np.asarray(pos, float))
             nodes["curvature"].append(np.asarray(cur, float))
-            return time.perf_counter() - a
+            return time.perf_counter() - a, time.process_time() - ac
 
         def record(t: float, f) -> None:
             f = np.asarray(f, float)
@@ -332,6 +332,7 @@ def _simulate(moordyn, path: Path, move, n_out: int, dt_out: float, duration: fl
         if n_nodes:
             record_nodes(0.0)
         t1 = time.perf_counter()
+        c1 = time.process_time()
         t = 0.0
         try:
             for k in range(1, n_out + 1):
@@ -344,9 +345,12 @@ def _simulate(moordyn, path: Path, move, n_out: int, dt_out: float, duration: fl
                 t = t_next
                 record(t, f)
                 if n_nodes and k % node_every == 0:
-                    sample_time += record_nodes(t)
+                    dw, dc = record_nodes(t)
+                    sample_time += dw
+                    sample_cpu += dc
         finally:
             out["wall_time"] = time.perf_counter() - t1 - sample_time
+            out["cpu_time"] = time.process_time() - c1 - sample_cpu
             out["sample_time"] = sample_time
     except _MotionError as exc:
         raise exc.__cause__ from None  # a bad motion is the caller's error, not MoorDyn's
@@ -380,7 +384,8 @@ def run_moordyn(scene, motion, duration: float, segments: int, dtM: float,
     - ``line_top_tension`` [N]: ``GetLineFairTen``, the tension of the last segment.
 
     Returns ``{"time", "top_tension", "line_top_tension", "top_force" (n, 3), "wall_time"
-    (s, stepping only), "init_time" (s, Create + Init), "status" ("ok" or "failed:
+    (s, stepping only), "cpu_time" (s, this process's CPU time of the stepping,
+    time.process_time), "init_time" (s, Create + Init), "status" ("ok" or "failed:
     <reason>"), "cfl", "segments", "dtM", "dt_out", "input"}``. MoorDyn errors, non-zero
     Init codes and non-finite forces give status "failed: ..." with the samples up to the
     failure, never an exception. Files go to ``workdir`` (a temporary directory by
@@ -412,7 +417,7 @@ def run_moordyn(scene, motion, duration: float, segments: int, dtM: float,
         out: dict[str, Any] = {"segments": int(segments), "dtM": float(dtM),
                                "dt_out": float(dt_out), "input": path.read_text(),
                                "cfl": float("nan"), "init_time": float("nan"),
-                               "wall_time": float("nan")}
+                               "wall_time": float("nan"), "cpu_time": float("nan")}
         times: list[float] = []
         forces: list[np.ndarray] = []
         fair: list[float] = []

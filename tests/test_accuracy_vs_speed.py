@@ -147,7 +147,7 @@ def test_tiny_run_both_codes(tmp_path):
         rows.append(avs.classify(r, ref))
     ga, classic = rows
     assert ga["status"] in ("ok", "inaccurate")
-    assert ga["wall_s"] > 0 and ga["repeats"] == 2 and ga["steps"] == 60
+    assert ga["wall_s"] > 0 and ga["cpu_s"] > 0 and ga["repeats"] == 2 and ga["steps"] == 60
     assert all(math.isfinite(ga[k]) for k in KEYS)
     assert ga["err_top_tension_max"] < 5.0  # a coarse run, but the same riser
     # the classic TMM loses its digits on the 1835 m riser: failed, with the reason
@@ -155,10 +155,11 @@ def test_tiny_run_both_codes(tmp_path):
     if not moordyn_available():
         pytest.skip("moordyn is not installed (benchmark-only extra: pip install -e '.[peer]')"
                     "; our part passed")
-    driver = avs.md_driver(case, None)
+    driver, note = avs.md_driver(case, None)
+    assert note == ""  # pinned top: the hang-off motion itself
     md = avs.classify(avs.run_md_row(case, driver, 25, 0.004, repeats=1), ref)
     assert md["status"] in ("ok", "inaccurate"), md["reason"]
-    assert md["init_s"] > 0 and md["wall_s"] > 0
+    assert md["init_s"] > 0 and md["wall_s"] > 0 and md["cpu_s"] > 0
     assert all(math.isfinite(md[k]) for k in KEYS)
     # same riser, same motion: top tension peak within a few % of ours
     assert md["err_top_tension_max"] < 5.0
