@@ -119,11 +119,17 @@ def nodal_rotary_inertia(R, w, J_loc, qv):
     n = R.shape[0]
     J = np.empty((n, 3, 3))
     gyro = np.zeros((n, 3))
+    Jw = np.empty(3)
     for k in range(n):
-        Jk = R[k] @ np.diag(J_loc[k]) @ R[k].T
-        J[k] = Jk
+        Rk = R[k]
+        for i in range(3):
+            for j in range(3):
+                J[k, i, j] = (Rk[i, 0] * J_loc[k, 0] * Rk[j, 0] + Rk[i, 1] * J_loc[k, 1] * Rk[j, 1]
+                              + Rk[i, 2] * J_loc[k, 2] * Rk[j, 2])
         if qv:
-            gyro[k] = np.cross(w[k], Jk @ w[k])
+            for i in range(3):
+                Jw[i] = J[k, i, 0] * w[k, 0] + J[k, i, 1] * w[k, 1] + J[k, i, 2] * w[k, 2]
+            _cross(w[k], Jw, gyro[k])
     return J, gyro
 
 
@@ -231,7 +237,7 @@ def chain_inertia_rotated(r, R, v, w, L, m, ma, M0, Pg, LgT, qv):
     nb = L.shape[0]
     M = np.empty((nb, 12, 12))
     Qv = np.zeros((nb, 12))
-    Rb = np.zeros((12, 12))
+    T3 = np.empty((3, 3))
     d = np.empty(3)
     qe = np.empty(6)
     qde = np.empty(6)
@@ -252,9 +258,19 @@ def chain_inertia_rotated(r, R, v, w, L, m, ma, M0, Pg, LgT, qv):
     for k in range(nb):
         Ri = R[k]
         Rj = R[k + 1]
+        # M = [Ri] M0 [Ri]^T block by block (3x3): Ri (M0_ab Ri^T)
         for a in range(4):
-            Rb[3 * a:3 * a + 3, 3 * a:3 * a + 3] = Ri
-        M[k] = Rb @ M0[k] @ Rb.T
+            for b in range(4):
+                for i in range(3):
+                    for j in range(3):
+                        acc = 0.0
+                        for l in range(3):
+                            acc += M0[k, 3 * a + i, 3 * b + l] * Ri[j, l]
+                        T3[i, j] = acc
+                for i in range(3):
+                    for j in range(3):
+                        M[k, 3 * a + i, 3 * b + j] = (Ri[i, 0] * T3[0, j] + Ri[i, 1] * T3[1, j]
+                                                      + Ri[i, 2] * T3[2, j])
         if not qv:
             continue
         Lk = L[k]
