@@ -1,10 +1,11 @@
 """Speed of the planar reduction (3 unknowns per node) against the 3-D solve (6 per node)
 on the default riser, models/scr_1000m.toml, at 50, 100 and 400 bodies.
 
-Columns (median of repeats after a JIT warm-up; wall times on a shared 2-core machine):
+Columns (median of repeats after a JIT warm-up, the 3-D and planar runs alternating;
+wall times on a shared 2-core machine; ``*_rel_diff``: planar vs 3-D answer):
 
-* ``linear_3d_us`` / ``linear_planar_us``: one linear solve of the Newton system at the
-  static equilibrium (RiccatiTMM vs PlanarTMM, including the planar solver's reduction of
+* ``linear_3d_us`` / ``linear_planar_us``: one linear solve of the first Newton system of
+  the statics (catenary start; RiccatiTMM vs PlanarTMM, including the planar solver's reduction of
   the end conditions and the lift back to 6 DOF), microseconds;
 * ``statics_3d_ms`` / ``statics_planar_ms``: ``solve_statics`` from the catenary, ms;
 * ``step_3d_ms`` / ``step_planar_ms``: one generalized-alpha step of 0.1 s under the
@@ -26,61 +27,69 @@ from pathlib import Path
 import numpy as np
 
 from pipeline_fmu import load_scene, solve_statics
-from pipeline_fmu.chain import Configuration, newton_system, static_terms
+from pipeline_fmu.chain import newton_system, static_terms
 from pipeline_fmu.line import build_line
 from pipeline_fmu.motion import load_motion
 from pipeline_fmu.plane import scene_plane
 from pipeline_fmu.simulation import Simulation
+from pipeline_fmu.start import start_configuration
 from pipeline_fmu.tmm import PlanarTMM, RiccatiTMM
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def median_time(fn, repeats: int) -> float:
-    """Median wall time [s] of ``fn()`` over ``repeats`` calls (after one warm-up call)."""
-    fn()
-    ts = []
+def paired_medians(fa, fb, repeats: int) -> tuple[float, float]:
+    """Median wall times [s] of ``fa()`` and ``fb()``, called alternately ``repeats``
+    times each after one warm-up call of each, so that a drifting machine load (other
+    processes on the 2 shared cores) hits both alike."""
+    fa()
+    fb()
+    ta, tb = [], []
     for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t0)
-    return float(np.median(ts))
+        for f, ts in ((fa, ta), (fb, tb)):
+            t0 = time.perf_counter()
+            f()
+            ts.append(time.perf_counter() - t0)
+    return float(np.median(ta)), float(np.median(tb))
 
 
 def bench(bodies: int, scene, motion, steps: int) -> dict:
     normal = scene_plane(scene)
-    st = solve_statics(scene, bodies=bodies, planar="off")
     model = build_line(scene, bodies)
-    cfg = Configuration(st.positions, st.orientations)
-    terms = static_terms(model, cfg)
-    system = newton_system(model, terms, np.zeros(6), np.zeros(6), cfg)
+    # the first Newton system of the statics (from the catenary start, towards the ends)
+    start = start_configuration(model, "catenary")
+    cfg = start.cfg
+    (pt, Rt), (pb, Rb) = start.targets(1.0)
+    terms = static_terms(model, cfg, *start.load_path(model, 1.0))
+    system = newton_system(model, terms, model.top.increments(cfg.r[0], cfg.R[0], pt, Rt),
+                           model.bottom.increments(cfg.r[-1], cfg.R[-1], pb, Rb), cfg)
     full, planar = RiccatiTMM(), PlanarTMM(normal)
-    diff = float(np.max(np.abs(full.solve(system).x - planar.solve(system).x))
-                 / np.max(np.abs(full.solve(system).x)))
-    row = {"bodies": bodies,
-           "linear_3d_us": 1e6 * median_time(lambda: full.solve(system), 200),
-           "linear_planar_us": 1e6 * median_time(lambda: planar.solve(system), 200),
-           "linear_rel_diff": diff}
-    reps = 5 if bodies <= 100 else 3
-    row["statics_3d_ms"] = 1e3 * median_time(
-        lambda: solve_statics(scene, bodies=bodies, planar="off"), reps)
-    row["statics_planar_ms"] = 1e3 * median_time(
-        lambda: solve_statics(scene, bodies=bodies, planar="on"), reps)
-    for mode in ("off", "on"):
-        per_step = []
-        for _ in range(2):  # the first run also warms up the step's JIT code
-            sim = Simulation(scene, bodies=bodies, statics=st, planar=mode)
-            assert sim.planar == (mode == "on")
-            t = float(motion.time[0])
-            ts = []
-            for _ in range(steps):
-                target = motion.at(t + sim.dt)
+    x3, xp = full.solve(system).x, planar.solve(system).x
+    row = {"bodies": bodies}
+    row["linear_3d_us"], row["linear_planar_us"] = (1e6 * t for t in paired_medians(
+        lambda: full.solve(system), lambda: planar.solve(system), 300))
+    row["linear_rel_diff"] = float(np.max(np.abs(x3 - xp)) / np.max(np.abs(x3)))
+    reps = 7 if bodies <= 100 else 3
+    row["statics_3d_ms"], row["statics_planar_ms"] = (1e3 * t for t in paired_medians(
+        lambda: solve_statics(scene, bodies=bodies, planar="off"),
+        lambda: solve_statics(scene, bodies=bodies, planar="on"), reps))
+    st = solve_statics(scene, bodies=bodies, planar="off")
+    for run in range(2):  # the first run also warms up the step's JIT code
+        sims = {m: Simulation(scene, bodies=bodies, statics=st, planar=m) for m in ("off", "on")}
+        assert sims["on"].planar and not sims["off"].planar
+        ts = {"off": [], "on": []}
+        t = float(motion.time[0])
+        for _ in range(steps):  # the two simulations step alternately
+            target = motion.at(t + sims["off"].dt)
+            for m, sim in sims.items():
                 t0 = time.perf_counter()
                 sim.step(t, sim.dt, target)
-                ts.append(time.perf_counter() - t0)
-                t += sim.dt
-            per_step.append(float(np.median(ts)))
-        row[f"step_{'3d' if mode == 'off' else 'planar'}_ms"] = 1e3 * per_step[-1]
+                ts[m].append(time.perf_counter() - t0)
+            t += sims["off"].dt
+    row["step_3d_ms"] = 1e3 * float(np.median(ts["off"]))
+    row["step_planar_ms"] = 1e3 * float(np.median(ts["on"]))
+    row["step_rel_diff"] = float(np.max(np.abs(sims["on"].positions - sims["off"].positions))
+                                 / np.max(np.abs(sims["off"].positions)))
     return row
 
 
