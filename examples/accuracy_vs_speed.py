@@ -37,8 +37,9 @@ cache from another code version is used with a warning.
 
 Our sweep (not the full cross product):
 
-- main ladder: bodies 10/20/50/100/200/400 x dt 0.01/0.02/0.05/0.1/0.2/0.5 s, plus dt
-  0.005 s at 50 and 100 bodies; generalized-alpha rho_inf 0.8, Riccati, 3-D
+- main ladder: bodies 10/20/50/100/200/400 x dt 0.01/0.02/0.05/0.1/0.2/0.5 s without
+  200 bodies at 0.2/0.5 s and 400 bodies at 0.1/0.2/0.5 s, plus dt 0.005 s at 50 and 100
+  bodies; generalized-alpha rho_inf 0.8, Riccati, 3-D
   (``planar = "off"``), uniform bodies;
 - one-factor variations around the knee (the main ladder's cheapest run within 1 % on
   every key output; else its most accurate run): rho_inf 0.5 / 1.0 at the knee and at
@@ -53,8 +54,8 @@ Our sweep (not the full cross product):
 - Internal modes per body: NOT part of the sweep, this code has none (each body carries
   its 6 static interface modes only).
 - --budget MINUTES (default 25, for all selected cases together): each of our runs has a
-  cost estimate, wall ~ c x bodies x steps x Newton iterations(dt), with c measured by a
-  calibration run at start-up (explicit: 4 stages per step); the most expensive runs are
+  cost estimate, wall ~ steps x (a + c x bodies x Newton iterations(dt)), with a and c
+  measured by two calibration runs at start-up (explicit: 4 stages per step); the most expensive runs are
   skipped until the estimated total fits (main ladder up to 60 % of a case's share, the
   rest for the variations) and recorded as status skipped.
 
@@ -62,8 +63,9 @@ MoorDyn (MoorDyn-C through pipeline_fmu.peer_moordyn, RK2, dynamic-relaxation in
 condition) on the same scene and motion: 25/50/100/200/400 segments, each with a dtM
 ladder of 0.5/1/1.25/1.6/2/2.5 x its estimated stability limit (min(segment length /
 axial wave speed, 2 / seabed damping rate)), run from fine to coarse up to and including
-the first failing step. Driver: the coupled point is moved every 0.01 s with the secant
-velocity (pipeline_fmu.peer_moordyn.secant_driver). MoorDyn has no tensioner: on
+the first failing step, then one step halfway between the last stable and the failed
+one (MoorDyn's largest stable step to ~10 %). Driver: the coupled point is moved every
+0.01 s with the secant velocity (pipeline_fmu.peer_moordyn.secant_driver). MoorDyn has no tensioner: on
 jlay_barge its coupled point follows our top-node track (the hang-off motion plus the
 tensioner stroke): the reference's if it is cached, else that of a run of ours at 100
 bodies, dt 0.02 s (cached in accuracy_vs_speed_track_<case>.npz; the row's reason says
@@ -91,6 +93,8 @@ Run:  .venv/bin/python examples/accuracy_vs_speed.py                  (full stud
       ... --only ours | --only moordyn   (run one family, reuse the other's rows from CSV)
       ... --budget 25             (minutes for our sweep, all selected cases)
       ... --recompute-reference | --no-new-reference | --report (re-print and redraw only)
+      ... --reference-only (compute / print the reference caches; then --report)
+      ... --plan (our runs' cost estimates and what the budget skips; runs nothing)
 """
 from __future__ import annotations
 
@@ -645,6 +649,9 @@ def get_reference(case: Case, suffix: str, recompute: bool, allow_new: bool) -> 
 
 MAIN_BODIES = (10, 20, 50, 100, 200, 400)
 MAIN_DTS = (0.01, 0.02, 0.05, 0.1, 0.2, 0.5)
+# left out of the grid: many bodies with a long step (the time error dominates there and
+# Newton needs the most iterations: expensive and uninformative)
+MAIN_DROP = ((200, 0.2), (200, 0.5), (400, 0.1), (400, 0.2), (400, 0.5))
 EXTRA_FINE = ((50, 0.005), (100, 0.005))
 
 
@@ -652,7 +659,8 @@ def main_ladder(quick: bool, ref: dict | None) -> list[Setting]:
     if quick:
         plan = [Setting("GA rho 0.8", b, h) for b in (20, 50) for h in (0.05, 0.1)]
     else:
-        plan = [Setting("GA rho 0.8", b, h) for b in MAIN_BODIES for h in MAIN_DTS]
+        plan = [Setting("GA rho 0.8", b, h) for b in MAIN_BODIES for h in MAIN_DTS
+                if (b, h) not in MAIN_DROP]
         plan += [Setting("GA rho 0.8", b, h) for b, h in EXTRA_FINE]
     if ref is not None:  # the reference run itself is not a sweep point
         plan = [s for s in plan if not (s.bodies == ref["bodies"]
@@ -698,11 +706,13 @@ def newton_estimate(dt: float) -> float:
 
 @dataclass
 class CostModel:
-    """Wall time [s] ~ c x bodies x steps x Newton iterations per step (explicit: 4 stage
-    solves per step of the dt it will use, estimated from the stability limit scaling
-    ~ 1 / bodies); c [s] measured at start-up."""
+    """Wall time [s] ~ steps x (a + c x bodies x Newton iterations per step); explicit: 4
+    stage solves per step of the dt it will use (stability limit ~ body length, capped by
+    the seabed's 5 ms). a [s] per step and c [s] per body and iteration are measured at
+    start-up."""
 
-    c: float = 1e-6
+    a: float = 1e-3
+    c: float = 1e-5
     explicit_dt_per_body_length: float = 2.0e-4  # s per m of body length, rough
 
     def estimate(self, case: Case, s: Setting) -> float:
@@ -710,31 +720,35 @@ class CostModel:
             h = (s.dt_fraction or 1.0) * self.explicit_dt_per_body_length \
                 * case.scene.length / s.bodies
             h = min(h, 5e-3 * (s.dt_fraction or 1.0))
-            return self.c * s.bodies * (case.duration / h) * 4.0
-        return self.c * s.bodies * (case.duration / s.dt) * newton_estimate(s.dt)
+            return (case.duration / h) * (self.a + 4.0 * self.c * s.bodies)
+        return (case.duration / s.dt) * (self.a + self.c * s.bodies * newton_estimate(s.dt))
 
     def with_repeats(self, est: float) -> float:
         return est * (1 if est > SINGLE_REPEAT_ABOVE else REPEATS)
 
 
 def calibrate(case: Case) -> CostModel:
-    """Measure c from one short run (50 bodies, dt 0.05 s, 2 s) after a warm-up."""
+    """Measure a and c from two short runs (20 and 100 bodies, dt 0.05 s, 1.5 s) after a
+    warm-up: per-step time t_i = a + c x bodies_i x iterations_i."""
     from pipeline_fmu.simulation import simulate
-    s = Setting("calibration", 50, 0.05)
-    warm_up(case, s)
-    st = statics_for(case, 50)
-    res = simulate(case.scene, case.motion, 2.0, dt=0.05, bodies=50, statics=st)
-    its = max(float(np.mean(res.newton_iterations[1:])), 1.0)
-    c = res.wall_time / (50 * res.steps * its)
-    model = CostModel(c=c)
-    # explicit: the stability estimate at 20 bodies fixes the dt scaling
-    try:
+    warm_up(case, Setting("calibration", 50, 0.05))
+    pts = []
+    for b in (20, 100):
+        st = statics_for(case, b)
+        res = simulate(case.scene, case.motion, 1.5, dt=0.05, bodies=b, statics=st)
+        its = max(float(np.mean(res.newton_iterations[1:])), 1.0)
+        pts.append((b * its, res.wall_time / res.steps))
+    (x1, y1), (x2, y2) = pts
+    c = max((y2 - y1) / (x2 - x1), 1e-7)
+    a = max(y1 - c * x1, 0.0)
+    model = CostModel(a=a, c=c)
+    try:  # explicit: the stability estimate at 20 bodies fixes the dt scaling
         h20 = explicit_dt(case, Setting("x", 20, None, integrator="explicit", dt_fraction=1.0))
         model.explicit_dt_per_body_length = h20 / (case.scene.length / 20)
     except Exception:
         pass
-    log(f"cost model: c = {1e6 * c:.2f} us per body per Newton iteration (50 bodies, dt 0.05,"
-        f" {its:.2f} iterations/step); explicit dt ~ "
+    log(f"cost model: {1e3 * a:.2f} ms per step + {1e6 * c:.2f} us per body and Newton "
+        f"iteration (calibrated at 20 and 100 bodies, dt 0.05 s); explicit dt ~ "
         f"{model.explicit_dt_per_body_length:.3g} s per m of body length")
     return model
 
@@ -972,19 +986,31 @@ def moordyn_sweep(case: Case, ref: dict | None, quick: bool, sink: Callable[[dic
     if note:
         log(f"  [{case.name}] MoorDyn {note}")
     ref_key = compared_reference(ref) if ref else None
+
+    def one(seg: int, dtM: float) -> dict:
+        a = time.perf_counter()
+        r = classify(run_md_row(case, driver, seg, dtM, note=note), ref_key)
+        rows.append(r)
+        sink(r)
+        log(f"    MoorDyn {seg:4d} seg dtM {dtM * 1e3:7.3g} ms ({r['dt_fraction']:.2f} x "
+            f"limit): {r['status']:10s} wall {fmt(r['wall_s'], '.2f')} s cpu "
+            f"{fmt(r['cpu_s'], '.2f')} s x{r['repeats']} init {fmt(r['init_s'], '.2f')} s "
+            f"worst {fmt(r['worst_error'], '.3g')} % (took {time.perf_counter() - a:.1f} s) "
+            f"{r['reason'][:80]}")
+        return r
+
     for seg, ladder in md_ladders(case, quick):
+        last_ok = None
         for dtM in ladder:
-            a = time.perf_counter()
-            r = run_md_row(case, driver, seg, dtM, note=note)
-            r = classify(r, ref_key)
-            rows.append(r)
-            sink(r)
-            log(f"    MoorDyn {seg:4d} seg dtM {dtM * 1e3:7.3g} ms ({r['dt_fraction']:.2f} x "
-                f"limit): {r['status']:10s} wall {fmt(r['wall_s'], '.2f')} s x{r['repeats']}"
-                f" init {fmt(r['init_s'], '.2f')} s worst {fmt(r['worst_error'], '.3g')} % "
-                f"(took {time.perf_counter() - a:.1f} s) {r['reason'][:80]}")
-            if r["status"] == "failed":
-                break
+            r = one(seg, dtM)
+            if r["status"] != "failed":
+                last_ok = dtM
+                continue
+            # one bisection between the last stable step and the failed one, so that
+            # MoorDyn's largest stable step is known to ~10 %
+            if last_ok is not None and dtM > 1.15 * last_ok and not quick:
+                one(seg, _nice(0.5 * (last_ok + dtM)))
+            break
     return rows
 
 
@@ -1038,6 +1064,31 @@ def read_csv(path: Path) -> list[dict]:
                     r[c] = math.nan
         rows.append(r)
     return rows
+
+
+def reference_row(case: Case, ref: dict) -> dict:
+    """The CSV row of a case's reference run (status 'reference', errors 0)."""
+    rr = dict(case=case.name, code="ours", family="reference ladder",
+              bodies_or_segments=ref["bodies"], dt=ref["dt"], integrator="generalized-alpha",
+              rho_inf=0.8, solver="riccati", grading="uniform", planar="off",
+              dt_fraction=math.nan,
+              wall_s=next(q["wall"] for q in ref["ladder"]
+                          if q["bodies"] == ref["bodies"] and q["dt"] == ref["dt"]),
+              cpu_s=math.nan, repeats=1,
+              timing_note=f"reference run, timed once (code {ref['version']})",
+              init_s=math.nan, steps=int(round(case.duration / ref["dt"])),
+              newton_per_step=math.nan, status="reference",
+              reason="convergence check " + ("passed" if ref["passed"] else "FAILED"),
+              **ref["key"].as_dict())
+    return classify(rr, compared_reference(ref))
+
+
+def with_reference_rows(rows: list[dict], refs: dict[str, dict | None],
+                        cases: dict[str, Case]) -> list[dict]:
+    """``rows`` with each referenced case's reference row replaced by the current one."""
+    out = [r for r in rows if not (r["status"] == "reference" and refs.get(r["case"]))]
+    return out + [reference_row(cases[n], ref) for n, ref in refs.items()
+                  if ref is not None and n in cases]
 
 
 def reclassify(rows: list[dict], refs: dict[str, dict | None]) -> list[dict]:
@@ -1191,6 +1242,11 @@ def parse(argv=None) -> argparse.Namespace:
                     help="use cached references only (cases without one: errors nan)")
     ap.add_argument("--report", action="store_true",
                     help="only re-classify the CSV against the references, print, redraw")
+    ap.add_argument("--reference-only", action="store_true",
+                    help="only compute (or load) and print the references, then report")
+    ap.add_argument("--plan", action="store_true",
+                    help="print our planned runs with their cost estimates (knee assumed at "
+                         "100 bodies, dt 0.02 s) and what the budget skips; run nothing else")
     ap.add_argument("--suffix", default=None, help="output file suffix (default '' / _quick)")
     return ap.parse_args(argv)
 
@@ -1225,8 +1281,35 @@ def main(argv=None) -> int:
         "[discretisation] (they equal 3-D / uniform until implemented); MoorDyn on the "
         "tensioner case is driven along our reference's top-node track",
     ]
+    if args.plan:
+        model = calibrate(all_cases[names[0]])
+        total = 0.0
+        for n in names:
+            case = all_cases[n]
+            share = 60.0 * args.budget / len(names)
+            for what, plan, budget in (("main ladder", main_ladder(args.quick, refs[n]), 0.6 * share),
+                                       ("variations", variations(100, 0.02, args.quick), 0.4 * share)):
+                kept, skipped = apply_budget(plan, case, model, budget)
+                est = sum(model.with_repeats(model.estimate(case, s)) for s in kept)
+                total += est
+                log(f"[{n}] {what}: {len(plan)} planned, {len(kept)} within {budget:.0f} s "
+                    f"(estimated {est:.0f} s with repeats); skipped: " + (", ".join(
+                        f"{s.family} {s.bodies}/{fmt(s.dt, 'g')} (~{e:.0f} s)" for s, e in skipped)
+                        or "none"))
+        log(f"estimated total of our sweep: {total / 60:.1f} min (references not included)")
+        return 0
+    if args.reference_only:  # writes only the reference caches (--report updates the CSV)
+        for n in names:
+            ref = get_reference(all_cases[n], suffix, args.recompute_reference, True)
+            refs[n] = ref
+            print_reference(ref)
+        return 0
     if args.report:
-        rows = reclassify(old, refs)
+        for n in names:
+            if refs.get(n):
+                print_reference(refs[n])
+        rows = reclassify(with_reference_rows(old, refs, all_cases), refs)
+        write_csv(rows, csv_path, header)
         report(rows, refs, names)
         plot(rows, names, fig_path, header[1])
         log(f"redrew {fig_path.relative_to(ROOT)}")
@@ -1259,19 +1342,7 @@ def main(argv=None) -> int:
         if ref:
             print_reference(ref)
             rows[:] = [r for r in rows if not (r["case"] == n and r["status"] == "reference")]
-            rr = dict(case=n, code="ours", family="reference ladder",
-                      bodies_or_segments=ref["bodies"], dt=ref["dt"],
-                      integrator="generalized-alpha", rho_inf=0.8, solver="riccati",
-                      grading="uniform", planar="off", dt_fraction=math.nan,
-                      wall_s=next(q["wall"] for q in ref["ladder"]
-                                  if q["bodies"] == ref["bodies"] and q["dt"] == ref["dt"]),
-                      cpu_s=math.nan, repeats=1, timing_note=f"reference run, timed once (code "
-                                             f"{ref['version']})",
-                      init_s=math.nan, steps=int(round(case.duration / ref["dt"])),
-                      newton_per_step=math.nan, status="reference",
-                      reason="convergence check " + ("passed" if ref["passed"] else "FAILED"),
-                      **ref["key"].as_dict())
-            sink(classify(rr, compared_reference(ref)))
+            sink(reference_row(case, ref))
         if run_md_part:
             log(f"  MoorDyn sweep ({n})")
             moordyn_sweep(case, ref, args.quick, sink, suffix)

@@ -201,8 +201,10 @@ def dynamics_scaling(scene, motion, n_list, dt: float = 0.1) -> tuple[list[dict]
     ok = [r for r in rows if r["status"] == "ok"]
     cs = fit_slope([r["bodies"] for r in ok], [r["cpu_ms"] for r in ok])
     ws = fit_slope([r["bodies"] for r in ok], [r["wall_ms"] for r in ok])
+    ci = fit_slope([r["bodies"] for r in ok], [r["cpu_ms"] / max(r["newton"], 1e-9) for r in ok])
     log(f"log-log slope (N >= 100): CPU {cs:.3f}, wall {ws:.3f}; target <= {TARGET_SLOPE}: "
-        f"{'PASS' if cs <= TARGET_SLOPE else 'FAIL'} (CPU)")
+        f"{'PASS' if cs <= TARGET_SLOPE else 'FAIL'} (CPU); per Newton iteration (the count "
+        f"drifts with N): CPU {ci:.3f}")
     return rows, cs, ws
 
 
@@ -346,12 +348,14 @@ def main(argv=None) -> int:
         for what in ("cpu", "wall"):
             slopes[(kind, what)] = fit_slope([r["bodies"] for r in ok],
                                              [r[f"{what}_ms"] for r in ok])
+        slopes[(kind, "cpu/iteration")] = fit_slope(
+            [r["bodies"] for r in ok], [r["cpu_ms"] / max(r["newton"], 1e-9) for r in ok])
     log("\nlog-log slopes over N >= 100 (target <= 1.15):")
     for kind in KINDS:
         c, wl = slopes[(kind, "cpu")], slopes[(kind, "wall")]
         if math.isfinite(c) or math.isfinite(wl):
             log(f"  {kind:18s} CPU {c:.3f} ({'PASS' if c <= TARGET_SLOPE else 'FAIL'}), "
-                f"wall {wl:.3f}")
+                f"wall {wl:.3f}, CPU per Newton iteration {slopes[(kind, 'cpu/iteration')]:.3f}")
     failed_small = [r for r in rows if r["status"] == "failed" and r["bodies"] <= 20]
     for r in failed_small:
         log(f"  N = {r['bodies']}: {r['kind']} failed ({r['reason'][:120]}); the sweep starts "
@@ -363,8 +367,8 @@ def main(argv=None) -> int:
               "start; statics_full = solve_statics; dynamics_step = one generalized-alpha "
               "step, dt 0.1 s, heave; newton = iterations (per step / per solve)",
               "slopes (N >= 100, target <= 1.15): " + "; ".join(
-                  f"{k} cpu {slopes[(k, 'cpu')]:.3f} wall {slopes[(k, 'wall')]:.3f}"
-                  for k in KINDS)]
+                  f"{k} cpu {slopes[(k, 'cpu')]:.3f} wall {slopes[(k, 'wall')]:.3f} cpu per "
+                  f"Newton iteration {slopes[(k, 'cpu/iteration')]:.3f}" for k in KINDS)]
     if rtf:
         header.append(f"real-time factor: {rtf['scene']} ({'tuned' if rtf['tuned'] else 'scr_1000m_tuned.toml absent: default riser'}), "
                       f"{rtf['bodies']} bodies, dt {rtf['dt']:g} s, {rtf['duration']:g} s of "

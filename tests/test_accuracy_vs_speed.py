@@ -83,7 +83,7 @@ def test_degenerate_reference_rms():
 
 def test_budget_skips_the_most_expensive():
     case = avs.make_cases(True)["scr_heave"]
-    model = avs.CostModel(c=1e-5)
+    model = avs.CostModel(a=1e-3, c=1e-5)
     plan = [avs.Setting("GA rho 0.8", b, h) for b in (20, 50, 400) for h in (0.01, 0.1)]
     est = {s: model.with_repeats(model.estimate(case, s)) for s in plan}
     ranked = sorted(plan, key=est.get)
