@@ -119,6 +119,24 @@ def _rayleigh_stiffness(r, R, vel, props, b):
     return F, C
 
 
+@njit(cache=True)
+def _combine_bodies(M, acc, Qv, g, Kt, Qw, Kw, Qh, Kh, Ch, Qs, Ks, Cs):
+    """Body residual Fb = M qdd + Qv + g - Qw - Qh - Qs (qdd = [acc_i, acc_j]), stiffness
+    Kt + Kw + Kh + Ks (written into Kt) and damping Ch + Cs (into Ch)."""
+    nb = M.shape[0]
+    Fb = np.empty((nb, 12))
+    for k in range(nb):
+        for i in range(12):
+            acc_i = Qv[k, i] + g[k, i] - Qw[k, i] - Qh[k, i] - Qs[k, i]
+            for j in range(6):
+                acc_i += M[k, i, j] * acc[k, j] + M[k, i, 6 + j] * acc[k + 1, j]
+            Fb[k, i] = acc_i
+            for j in range(12):
+                Kt[k, i, j] += Kw[k, i, j] + Kh[k, i, j] + Ks[k, i, j]
+                Ch[k, i, j] += Cs[k, i, j]
+    return Fb, Kt, Ch
+
+
 class DynamicModel:
     """The line model plus what dynamics needs beyond statics (masses, waves)."""
 
@@ -156,10 +174,23 @@ class DynamicModel:
         g, Kt, _ = chain_internal(r, R, m.props)
         M, Qv = chain_inertia_rotated(r, R, v, w, m.L, m.mass, self.added_mass, self.M0,
                                       self.Pg, self.LgT, opt.quadratic_velocity_terms)
-        qdd = np.concatenate([acc[:-1], acc[1:]], axis=1)
-        Fb = np.einsum("kij,kj->ki", M, qdd) + Qv + g
-        Kb = Kt.copy()
-        Cb = np.zeros_like(Kt)
+        # weight (dead, with its consistent end moments), hydrodynamics, seabed reaction
+        Qw, Kw = distributed_loads(r, m.L, m.w_sub, m.diameter, m.cdn, m.cdt, 0.0,
+                                   _NO_DEPTHS, _NO_VEL, 1.0)
+        depths, cvel = m.current_profile
+        if self.current_scale != 1.0:
+            cvel = np.ascontiguousarray(self.current_scale * cvel)
+        uw, aw = self.water_kinematics(cfg, t)
+        Qh, Kh, Ch = hydro_loads(r, v, uw, aw, m.L, m.diameter, m.cdn, m.cdt, m.ca, m.rho,
+                                 depths, cvel, opt.drag)
+        sb = self.seabed
+        Qs, Ks, Cs = seabed_contact(r, v, m.L, m.diameter, m.seabed_z,
+                                    0.0 if sb is None else sb.stiffness,
+                                    0.0 if sb is None else sb.damping)
+        # Fb = M qdd + Qv + g - loads, Kb = Kt + load stiffness, Cb = load damping, in one
+        # pass over the bodies (in place in Kt and Ch)
+        Fb, Kb, Cb = _combine_bodies(M, np.ascontiguousarray(acc), Qv, g, Kt, Qw, Kw, Qh, Kh,
+                                     Ch, Qs, Ks, Cs)
         if opt.rayleigh_mass > 0.0:
             qd = np.concatenate([vel[:-1], vel[1:]], axis=1)
             Fb += opt.rayleigh_mass * np.einsum("kij,kj->ki", M, qd)
@@ -169,26 +200,6 @@ class DynamicModel:
                                          opt.rayleigh_stiffness)
             Fb += Fd
             Cb += Cd
-        # weight (dead, with its consistent end moments) and hydrodynamics
-        Qw, Kw = distributed_loads(r, m.L, m.w_sub, m.diameter, m.cdn, m.cdt, 0.0,
-                                   _NO_DEPTHS, _NO_VEL, 1.0)
-        Fb -= Qw
-        Kb += Kw
-        depths, cvel = m.current_profile
-        if self.current_scale != 1.0:
-            cvel = np.ascontiguousarray(self.current_scale * cvel)
-        uw, aw = self.water_kinematics(cfg, t)
-        Qh, Kh, Ch = hydro_loads(r, v, uw, aw, m.L, m.diameter, m.cdn, m.cdt, m.ca, m.rho,
-                                 depths, cvel, opt.drag)
-        Fb -= Qh
-        Kb += Kh
-        Cb += Ch
-        if self.seabed is not None:
-            Qs, Ks, Cs = seabed_contact(r, v, m.L, m.diameter, m.seabed_z,
-                                        self.seabed.stiffness, self.seabed.damping)
-            Fb -= Qs
-            Kb += Ks
-            Cb += Cs
         # nodes: rotary inertia, seabed, point loads, tensioner, flexjoint
         n = r.shape[0]
         J, gyro = nodal_rotary_inertia(R, w, self.J_loc, opt.quadratic_velocity_terms)
@@ -198,8 +209,7 @@ class DynamicModel:
         Mn = np.zeros((n, 6, 6))
         Mn[:, 3:, 3:] = J
         Fn[:, 3:] = np.einsum("kij,kj->ki", J, acc[:, 3:]) + gyro
-        if self.seabed is not None:
-            sb = self.seabed
+        if sb is not None:
             Qs, Ks, Cs = seabed_friction(r, v, R, m.node_diameter, m.node_length, m.seabed_z,
                                          sb.stiffness, sb.damping, sb.friction_axial,
                                          sb.friction_lateral, opt.slip_velocity)

@@ -233,40 +233,60 @@ def hydro_loads(r, v, uw, aw, L, D, cdn, cdt, ca, rho, cur_depths, cur_vel, drag
     Q = np.zeros((nb, 12))
     K = np.zeros((nb, 12, 12))
     C = np.zeros((nb, 12, 12))
+    # per-body scratch, allocated once: this runs once per Newton iteration
+    d = np.empty(3)
+    t = np.empty(3)
+    vrel = np.empty(3)
+    Qb = np.empty(3)
+    Jd = np.empty((3, 3))
+    Jv = np.empty((3, 3))
+    has_current = cur_depths.shape[0] > 0
     for k in range(nb):
-        d = r[k + 1] - r[k]
-        ell = np.sqrt(d @ d)
-        t = d / ell
+        for i in range(3):
+            d[i] = r[k + 1, i] - r[k, i]
+        ell = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
         zmid = 0.5 * (r[k, 2] + r[k + 1, 2])
         if zmid > 0.0 or rho == 0.0:
             continue
-        U = current_velocity(zmid, cur_depths, cur_vel) + uw[k]
-        vrel = U - 0.5 * (v[k] + v[k + 1])
-        Qb = np.zeros(3)
-        Jd = np.zeros((3, 3))
-        Jv = np.zeros((3, 3))
-        if drag_on and vrel @ vrel > 0.0:
+        for i in range(3):
+            t[i] = d[i] / ell
+            vrel[i] = uw[k, i] - 0.5 * (v[k, i] + v[k + 1, i])
+        if has_current:
+            U = current_velocity(zmid, cur_depths, cur_vel)
+            for i in range(3):
+                vrel[i] += U[i]
+        Qb[:] = 0.0
+        Jd[:, :] = 0.0
+        Jv[:, :] = 0.0
+        if drag_on and vrel[0] ** 2 + vrel[1] ** 2 + vrel[2] ** 2 > 0.0:
             cn = 0.5 * rho * cdn[k] * D[k]
             ct = 0.5 * rho * cdt[k] * np.pi * D[k]
             Qb += morison_drag(d, vrel, cn, ct, Jd, Jv)
-        if aw[k] @ aw[k] > 0.0:
+        a2 = aw[k, 0] ** 2 + aw[k, 1] ** 2 + aw[k, 2] ** 2
+        if a2 > 0.0:
             cfk = (1.0 + ca[k]) * rho * 0.25 * np.pi * D[k] ** 2 * L[k]
-            at = aw[k] @ t
-            an = aw[k] - at * t
-            Qb += cfk * an
-            # d a_n / d d = -(t (a.Pn) + (a.t) Pn) / |d|, Pn = I - t t^T
-            Pn = np.eye(3) - np.outer(t, t)
-            Jd -= cfk * (np.outer(t, an) + at * Pn) / ell
+            at = aw[k, 0] * t[0] + aw[k, 1] * t[1] + aw[k, 2] * t[2]
+            for i in range(3):
+                an_i = aw[k, i] - at * t[i]
+                Qb[i] += cfk * an_i
+                # d a_n / d d = -(t (a.Pn) + (a.t) Pn) / |d|, Pn = I - t t^T
+                for j in range(3):
+                    an_j = aw[k, j] - at * t[j]
+                    Pn = (1.0 if i == j else 0.0) - t[i] * t[j]
+                    Jd[i, j] -= cfk * (t[i] * an_j + at * Pn) / ell
         spread_body_load(Q, K, k, d, Qb, Jd)
         # v_rel = U - (v_i + v_j)/2: both node velocities enter with -1/2
-        vF = 0.5 * Jv
-        vM = (skew(d) @ Jv) / 12.0
-        for a in range(2):
-            col = 6 * a
-            C[k, 0:3, col:col + 3] = 0.5 * vF
-            C[k, 3:6, col:col + 3] = 0.5 * vM
-            C[k, 6:9, col:col + 3] = 0.5 * vF
-            C[k, 9:12, col:col + 3] = -0.5 * vM
+        for i in range(3):
+            i1 = (i + 1) % 3
+            i2 = (i + 2) % 3
+            for j in range(3):
+                vF = 0.5 * Jv[i, j]
+                vM = (d[i1] * Jv[i2, j] - d[i2] * Jv[i1, j]) / 12.0  # (d~ Jv)[i, j] / 12
+                for col in (0, 6):
+                    C[k, i, col + j] = 0.5 * vF
+                    C[k, 3 + i, col + j] = 0.5 * vM
+                    C[k, 6 + i, col + j] = 0.5 * vF
+                    C[k, 9 + i, col + j] = -0.5 * vM
     return Q, K, C
 
 
