@@ -30,8 +30,10 @@ over bodies / grading / planar (no dt or rho_inf).
 The reference and its convergence check
 ---------------------------------------
 The reference is refined beyond the finest candidate: ``2 x max_bodies`` bodies and
-``dt_min / 2``, with the scene's grading and ``planar = "off"`` (the full 6 degrees of
-freedom per node, the safest model). Its convergence is checked by the change of each key
+``dt_min / 2``, with curvature grading (on the riser it converges the touchdown excursion
+and the peak bending moment several times faster than uniform bodies: at 400 bodies,
+dt 0.05 s, uniform is still 1.3 % off the touchdown excursion, graded 200 and 400 agree to
+0.03 %) and ``planar = "off"`` (the full 6 degrees of freedom per node, the safest model). Its convergence is checked by the change of each key
 output between the two finest refinements: the reference against (``max_bodies``,
 ``dt_min``); a change above ``tolerance / 10`` is flagged (:attr:`Convergence.ok`): then
 the reference is not much better than the candidates it judges.
@@ -432,7 +434,7 @@ def tune(scene: Scene, motion=None, *, tolerance: float = DEFAULT_TOLERANCE,
         keys = STATIC_KEYS
 
     ev = _Evaluator(scene, motion, duration, t_from, on_run)
-    ref_grading = scene.discretisation.grading
+    ref_grading = "curvature"
     ref_rho = float(scene.dynamics.rho_inf) if dynamic else None
     dt_min = dts[-1]
     ref_setting = Setting(2 * rungs[-1], ref_grading, REFERENCE_PLANAR,
