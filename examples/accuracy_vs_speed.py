@@ -147,6 +147,8 @@ MAX_REF_BODIES = 800
 MIN_REF_DT = 0.0025
 ERROR_FLOOR = 1e-4  # %: errors below this are drawn at it (log axis)
 
+TITLE = ("worst of the five key outputs vs our converged reference, against the stepping "
+         "wall time (examples/accuracy_vs_speed.py; failed runs at the top)")
 NOTES = ("internal modes per body are not implemented in this code (each body has its 6 "
          "static interface modes only), so they are not part of the sweep")
 
@@ -225,14 +227,14 @@ def make_cases(quick: bool) -> dict[str, Case]:
     """The three cases (quick: shorter, with a small reference ladder)."""
     heave = lambda: load_motion(DATA / "heave_2m_10s.csv")  # noqa: E731
     if quick:
-        rb, rd = (25, 50), (0.04, 0.02)
+        rb, rd = (20, 40), (0.05, 0.025)
         return {
             "scr_heave": Case("scr_heave", MODELS / "scr_1000m.toml", "heave 2 m / 10 s",
-                              heave, 25.0, 15.0, rb, rd),
+                              heave, 20.0, 12.0, rb, rd),
             "scr_barge": Case("scr_barge", MODELS / "scr_1000m.toml",
-                              "barge 140-200 s", _barge, 25.0, 10.0, rb, rd),
+                              "barge 140-160 s", _barge, 20.0, 10.0, rb, rd),
             "jlay_barge": Case("jlay_barge", MODELS / "jlay_500m.toml",
-                               "barge 140-200 s", _barge, 25.0, 10.0, rb, rd),
+                               "barge 140-160 s", _barge, 20.0, 10.0, rb, rd),
         }
     rb, rd = (100, 200, 400), (0.04, 0.02, 0.01)
     return {
@@ -657,7 +659,7 @@ EXTRA_FINE = ((50, 0.005), (100, 0.005))
 
 def main_ladder(quick: bool, ref: dict | None) -> list[Setting]:
     if quick:
-        plan = [Setting("GA rho 0.8", b, h) for b in (20, 50) for h in (0.05, 0.1)]
+        plan = [Setting("GA rho 0.8", b, h) for b in (20, 40) for h in (0.05, 0.1)]
     else:
         plan = [Setting("GA rho 0.8", b, h) for b in MAIN_BODIES for h in MAIN_DTS
                 if (b, h) not in MAIN_DROP]
@@ -728,12 +730,12 @@ class CostModel:
 
 
 def calibrate(case: Case) -> CostModel:
-    """Measure a and c from two short runs (20 and 100 bodies, dt 0.05 s, 1.5 s) after a
+    """Measure a and c from two short runs (20 and 200 bodies, dt 0.05 s, 1.5 s) after a
     warm-up: per-step time t_i = a + c x bodies_i x iterations_i."""
     from pipeline_fmu.simulation import simulate
     warm_up(case, Setting("calibration", 50, 0.05))
     pts = []
-    for b in (20, 100):
+    for b in (20, 200):
         st = statics_for(case, b)
         res = simulate(case.scene, case.motion, 1.5, dt=0.05, bodies=b, statics=st)
         its = max(float(np.mean(res.newton_iterations[1:])), 1.0)
@@ -748,7 +750,7 @@ def calibrate(case: Case) -> CostModel:
     except Exception:
         pass
     log(f"cost model: {1e3 * a:.2f} ms per step + {1e6 * c:.2f} us per body and Newton "
-        f"iteration (calibrated at 20 and 100 bodies, dt 0.05 s); explicit dt ~ "
+        f"iteration (calibrated at 20 and 200 bodies, dt 0.05 s); explicit dt ~ "
         f"{model.explicit_dt_per_body_length:.3g} s per m of body length")
     return model
 
@@ -1193,14 +1195,16 @@ def plot(rows: list[dict], cases: list[str], path: Path, title: str) -> None:
                       [max(r["worst_error"], ERROR_FLOOR) for r in pts], "*",
                       color=cmap(0.35 + 0.65 * i / max(len(segs) - 1, 1)), mec="k", mew=0.4,
                       ms=11, label=f"MoorDyn {s} seg")
-        failed = [r for r in rs if r["status"] == "failed"]
+        failed = [dict(r, wall_s=r["wall_s"] if math.isfinite(r["wall_s"]) else r["init_s"])
+                  for r in rows if r["case"] == c and r["status"] == "failed"]
+        failed = [r for r in failed if math.isfinite(r["wall_s"])]
         if done:
             top = max(max(r["worst_error"] for r in done if math.isfinite(r["worst_error"])),
                       10 * TOL) * 3
             if failed:
                 ax.loglog([max(r["wall_s"], 1e-3) for r in failed], [top] * len(failed), "x",
-                          color="grey", ms=7, label=f"failed ({len(failed)}), at time of "
-                                                    "failure")
+                          color="grey", ms=7, label=f"failed ({len(failed)}), at the time "
+                                                    "to failure")
         for code, col in (("ours", "tab:blue"), ("moordyn", "tab:orange")):
             pts = [r for r in done if r["code"] == code and math.isfinite(r["worst_error"])]
             idx = pareto_front([(r["wall_s"], max(r["worst_error"], ERROR_FLOOR)) for r in pts])
@@ -1217,7 +1221,8 @@ def plot(rows: list[dict], cases: list[str], path: Path, title: str) -> None:
         ax.set_title(c, fontsize=10)
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=6.5, loc="upper right", ncol=2)
-    fig.suptitle(title, fontsize=9)
+    import textwrap
+    fig.suptitle("\n".join(textwrap.wrap(title, 60 * len(cases))), fontsize=9)
     fig.tight_layout(rect=(0, 0, 1, 0.95))
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)
@@ -1311,7 +1316,7 @@ def main(argv=None) -> int:
         rows = reclassify(with_reference_rows(old, refs, all_cases), refs)
         write_csv(rows, csv_path, header)
         report(rows, refs, names)
-        plot(rows, names, fig_path, header[1])
+        plot(rows, names, fig_path, TITLE)
         log(f"redrew {fig_path.relative_to(ROOT)}")
         return 0
 
@@ -1352,14 +1357,14 @@ def main(argv=None) -> int:
                 model = calibrate(case)
             budget_s = 60.0 * args.budget / len(names)
             if args.quick:
-                budget_s = min(budget_s, 60.0)
+                budget_s = min(budget_s, 100.0)
             ours_sweep(case, ref, args.quick, budget_s, model, sink)
             log(f"  [elapsed {time.perf_counter() - t_start:.0f} s]")
 
     rows = reclassify(rows, refs)
     write_csv(rows, csv_path, header)
     report(rows, refs, names)
-    plot(rows, names, fig_path, "; ".join(header[1:2]))
+    plot(rows, names, fig_path, TITLE)
     log(f"\nwrote {csv_path.relative_to(ROOT)}, {fig_path.relative_to(ROOT)}; total "
         f"{time.perf_counter() - t_start:.0f} s")
     return 0
