@@ -15,8 +15,8 @@ $(STAMP): pyproject.toml
 
 demo: $(STAMP)
 	$(VENV)/bin/pipeline-fmu statics models/scr_1000m.toml --plot out/scr_1000m_statics.png
-	$(PY) examples/fmu_demo.py --scene models/scr_1000m.toml --motion examples/data/heave_2m_10s.csv \
-		--stop-time 60 --output-interval 0.1 --out out/scr_1000m_fmu.csv --plot out/scr_1000m_fmu.png
+	$(PY) examples/fmu_demo.py --scene models/scr_1000m_tuned.toml --motion examples/data/heave_2m_10s.csv \
+		--stop-time 60 --output-interval 0.2 --out out/scr_1000m_fmu.csv --plot out/scr_1000m_fmu.png
 
 test: $(STAMP)
 	$(VENV)/bin/pytest -q
