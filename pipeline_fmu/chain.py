@@ -8,6 +8,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from .body import chain_internal, section_results
 from .line import LineModel
@@ -142,19 +143,24 @@ def touchdown_arc_length(model: LineModel, r: np.ndarray, R: np.ndarray | None =
         return float(s[c - 1] + ds * h0 / (h0 - h1))
     chord = np.linalg.norm(r[c] - r[c - 1])
     m0, m1 = R[c - 1][2, 0] * chord, R[c][2, 0] * chord  # dz per unit of the local parameter
+    return float(s[c - 1] + ds * _hermite_root(h0, m0, h1, m1))
 
-    def height(u):
-        return ((2 * u**3 - 3 * u**2 + 1) * h0 + (u**3 - 2 * u**2 + u) * m0
-                + (-2 * u**3 + 3 * u**2) * h1 + (u**3 - u**2) * m1)
 
+@njit(cache=True)
+def _hermite_root(h0: float, m0: float, h1: float, m1: float) -> float:
+    """Root u in [0, 1] of the cubic Hermite height with end values h0 > 0 >= h1 and end
+    slopes m0, m1 (bisection to ~1e-15: the cubic may have three roots, bisection keeps
+    the one an interval walk from the top finds)."""
     lo, hi = 0.0, 1.0
-    for _ in range(50):  # bisection: height(0) > 0 >= height(1)
-        mid = 0.5 * (lo + hi)
-        if height(mid) > 0.0:
-            lo = mid
+    for _ in range(50):
+        u = 0.5 * (lo + hi)
+        h = ((2 * u**3 - 3 * u**2 + 1) * h0 + (u**3 - 2 * u**2 + u) * m0
+             + (-2 * u**3 + 3 * u**2) * h1 + (u**3 - u**2) * m1)
+        if h > 0.0:
+            lo = u
         else:
-            hi = mid
-    return float(s[c - 1] + ds * 0.5 * (lo + hi))
+            hi = u
+    return 0.5 * (lo + hi)
 
 
 @dataclass

@@ -340,10 +340,16 @@ def simulate(scene: Scene, motion: TopMotion, duration: float, dt: float | None 
         from tqdm import tqdm
         bar = tqdm(total=n_steps, unit="step", desc=f"{scene.name} {sim.integrator_name}")
     wall0 = time.perf_counter()
+    # the motion at every step end, sampled at once (TopMotion.at per step is ~40 small
+    # numpy operations, as much as a Newton iteration of a 30-body line)
+    smp = motion.sample(np.minimum(times[1:], motion.time[-1]))
     try:
         for i in range(n_steps):
             t, t1 = times[i], times[i + 1]
-            tgt = motion.at(min(t1, motion.time[-1]))
+            tgt = TopState(position=smp.position[i], R=smp.R[i], velocity=smp.velocity[i],
+                           angular_velocity=smp.angular_velocity[i],
+                           tensioner_force=None if smp.tensioner_force is None
+                           else float(smp.tensioner_force[i]))
             force = tensioner_force(t1) if callable(tensioner_force) else tensioner_force
             info = sim.step(t, t1 - t, tgt, force)
             rec.record(i + 1, info.newton_iterations)
