@@ -442,7 +442,7 @@ def run_ours(case: Case, s: Setting, repeats: int = REPEATS, keep_result: bool =
             return row, None
         cpus.append(time.process_time() - c0)
         walls.append(res.wall_time)
-        if res.wall_time > SINGLE_REPEAT_ABOVE:
+        if k == 0 and res.wall_time > SINGLE_REPEAT_ABOVE:
             row["timing_note"] = f"timed once (first repeat {res.wall_time:.1f} s > " \
                                  f"{SINGLE_REPEAT_ABOVE:g} s)"
             break
@@ -965,7 +965,7 @@ def run_md_row(case: Case, driver, segments: int, dtM: float, repeats: int = REP
         walls.append(out["wall_time"])
         cpus.append(out.get("cpu_time", math.nan))
         inits.append(out["init_time"])
-        if out["wall_time"] + out["init_time"] > SINGLE_REPEAT_ABOVE:
+        if k == 0 and out["wall_time"] + out["init_time"] > SINGLE_REPEAT_ABOVE:
             row["timing_note"] = (f"timed once (stepping + init {out['wall_time']:.1f} + "
                                   f"{out['init_time']:.1f} s > {SINGLE_REPEAT_ABOVE:g} s)")
             break
