@@ -48,9 +48,13 @@ Our sweep (not the full cross product):
   ``planar = "auto"`` at the knee, half the bodies and twice the dt (the barge cases move
   out of plane, so "auto" means 3-D there); curvature grading (``grading = "curvature"``;
   while that is not implemented it equals uniform) at the knee, 1/2 and 1/4 of its bodies
-  and twice its dt; explicit RK4 at 20 / 50 bodies and the knee's bodies with dt = 0.5, 0.9
-  and 1.5 x its own stability estimate
-  (:func:`pipeline_fmu.integrators.explicit.stability_estimate`).
+  and twice its dt; explicit RK4 at 20 bodies with dt = 0.5, 0.9 and 1.5 x its own
+  stability estimate (:func:`pipeline_fmu.integrators.explicit.stability_estimate`) and at
+  50 bodies with 0.9 and 1.5 x (more bodies are not affordable: its step shrinks with the
+  body length).
+- main-ladder points that are rungs of the reference ladder (100/200/400 bodies at 0.01 s,
+  400 at 0.02 / 0.04 s) are taken from the reference computation when it was made with
+  the same code version (timed once; timing_note says so) instead of being run again.
 - Internal modes per body: NOT part of the sweep, this code has none (each body carries
   its 6 static interface modes only).
 - --budget MINUTES (default 25, for all selected cases together): each of our runs has a
@@ -693,8 +697,10 @@ def variations(knee_b: int, knee_dt: float, quick: bool) -> list[Setting]:
            Setting("graded", half, h, grading="curvature"),
            Setting("graded", max(10, b // 4), h, grading="curvature"),
            Setting("graded", b, 2 * h, grading="curvature")]
-    for nb in sorted({20, 50, b}):
-        for frac in (0.5, 0.9, 1.5):
+    # explicit RK4: its step is set by the stiffest body (~ body length / 5 km/s), so only
+    # coarse chains are affordable; 1.5 x the estimate is expected to blow up
+    for nb, fracs in ((20, (0.5, 0.9, 1.5)), (50, (0.9, 1.5))):
+        for frac in fracs:
             out.append(Setting("explicit RK4", nb, None, integrator="explicit",
                                dt_fraction=frac))
     return out
@@ -826,6 +832,21 @@ def ours_sweep(case: Case, ref: dict | None, quick: bool, budget_s: float, model
         return time.perf_counter() - t0
 
     main = main_ladder(quick, ref)
+    if ref is not None and ref["version"] == code_version():
+        lad = {(q["bodies"], round(q["dt"], 9)): q for q in ref["ladder"]}
+        reuse = [st for st in main if (st.bodies, round(st.dt, 9)) in lad]
+        for st in reuse:
+            q = lad[(st.bodies, round(st.dt, 9))]
+            r = skipped_row(case, st, 0.0)
+            r.update(status="run", reason="", wall_s=q["wall"], repeats=1,
+                     steps=int(round(case.duration / st.dt)),
+                     timing_note="from the reference ladder, timed once (same code version)",
+                     **{k: q[k] for k in KEYS})
+            r = classify(r, ref_key, ref_key)
+            rows.append(r)
+            sink(r)
+        main = [st for st in main if st not in reuse]
+        log(f"  [{case.name}] {len(reuse)} main-ladder points taken from the reference ladder")
     spent = run_plan(main, 0.6 * budget_s if not quick else budget_s, "main ladder")
     b, h = knee_of([r for r in rows if r["family"] == "GA rho 0.8"], ref_key)
     log(f"  [{case.name}] knee: {b} bodies, dt {h:g} s")
