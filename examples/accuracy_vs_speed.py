@@ -482,6 +482,12 @@ def code_version() -> str:
     return f"{head}/src-{h.hexdigest()[:10]}"
 
 
+def same_code(version_a: str, version_b: str) -> bool:
+    """Two code versions are the same if the package sources hash the same (the git HEAD
+    part is informative only: commits of examples/ do not change the results)."""
+    return version_a.split("/")[-1] == version_b.split("/")[-1]
+
+
 def reference_path(case: Case, suffix: str) -> Path:
     return RESULTS / f"accuracy_vs_speed_reference_{case.name}{suffix}.npz"
 
@@ -639,7 +645,7 @@ def get_reference(case: Case, suffix: str, recompute: bool, allow_new: bool) -> 
             log(f"  cached reference {path.name} is for another duration/window: recomputing")
         else:
             ver = code_version()
-            if ref["version"] != ver:
+            if not same_code(ref["version"], ver):
                 log(f"  WARNING: cached reference {path.name} was computed with code "
                     f"{ref['version']}, now {ver}; --recompute-reference to redo it")
             return ref
@@ -832,7 +838,7 @@ def ours_sweep(case: Case, ref: dict | None, quick: bool, budget_s: float, model
         return time.perf_counter() - t0
 
     main = main_ladder(quick, ref)
-    if ref is not None and ref["version"] == code_version():
+    if ref is not None and same_code(ref["version"], code_version()):
         lad = {(q["bodies"], round(q["dt"], 9)): q for q in ref["ladder"]}
         reuse = [st for st in main if (st.bodies, round(st.dt, 9)) in lad]
         for st in reuse:
