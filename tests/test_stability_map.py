@@ -16,8 +16,9 @@ examples/results/stability_map.csv).
 * Generalized-alpha at 100 x the explicit limit on the riser (dt = 0.29 s) runs, stays
   finite and its peak top tension is within 1 % of the dt = 0.02 s run (measured 0.18 %
   over 8 s of the heave ramp).
-  (The map: peak within 1 % up to dt = 0.1 s for every rho_inf, 0.2 s for rho_inf = 0;
-  StepFailure from 0.5 s, where Newton stalls at the touchdown node.)
+  (The map: peak within 1 % up to dt = 0.5 s for rho_inf 0.5 ... 1, 0.2 s for rho_inf = 0,
+  2.4-3 % off at 1 s, StepFailure only at 2 s with rho_inf = 1. With the seabed reaction
+  lumped at the nodes, Newton stalled at the touchdown node from 0.5 s on.)
 * Statics of the riser: the straight start in one increment without cut-backs fails,
   the catenary start converges (the map: from the catenary at every increment count 1 ... 20
   and body count 25 ... 400; from straight only sporadically, mostly at 200-400 bodies).
