@@ -37,11 +37,12 @@ pins them):
 
 - explicit RK4: runs at 1.0 x its estimate and blows up from 1.1 x (short line at 10 and 20
   bodies, riser at 50/100/200). Riser at 25 bodies: the seabed damping limits it (~8.0 ms
-  ok, 8.7 ms blows up, at any mesh); the estimate includes it (6.4 ms), so 1.25 x runs.
-- generalized-alpha: peak top tension within 1 % up to dt = 0.1 s for every rho_inf
-  (0.02-0.85 %), 0.2 s only for rho_inf = 0 (0.32 %; 1.8 / 2.7 / 16 % for 0.5 / 0.8 / 1);
-  StepFailure from 0.5 s (Newton stalls at the touchdown node); only rho_inf = 0 at 2 s
-  gets through, 19 % off.
+  ok, 8.7 ms blows up, at any mesh); the estimate includes it (6.4 ms), so 1.5 x runs.
+- generalized-alpha: peak top tension within 1 % up to dt = 0.5 s for rho_inf 0.5 ... 1
+  (0.09-0.25 %), 0.2 s for rho_inf = 0 (0.17 %; 2.4 % at 0.5 s); 2.4-3 % off at 1 s;
+  StepFailure only at 2 s with rho_inf = 1 (the others run there, 20-56 % off). With the
+  seabed reaction lumped at the nodes (before the distributed contact of loads.seabed_contact)
+  it was within 1 % only up to 0.1 s and Newton stalled at the touchdown node from 0.5 s.
 - classic TMM: ok up to L/lambda = 15, LossOfAccuracyError from 20, at 25 ... 400 bodies;
   never a silent wrong answer. Riccati: ok everywhere.
 - Newton from the catenary: converges everywhere. From straight: never at 50 and 100 bodies,
@@ -107,13 +108,15 @@ EXPLICIT_FAILS_FROM = 1.1  # ... blows up (ExplicitInstability) from 1.1 x on: t
 # estimate is tight. The riser at 25 bodies is limited by the seabed damping instead (rate
 # cBot D / (m + m_a): ok at 8.0 ms, blow-up from 8.7 ms over 150 estimates, at any mesh);
 # the estimate includes it since 0bb6e61 (6.4 ms), so there it is conservative (ok at
-# 1.25 x, fails at 1.5 x). Before, the estimate was 11.6 ms and it blew up from 0.75 x.
+# 1.5 x, fails at 2 x). Before, the estimate was 11.6 ms and it blew up from 0.75 x.
 CLASSIC_WORKS_UP_TO = 15.0  # L/lambda: classic TMM answers to <= 1e-6 (tests/test_tmm.py)
 CLASSIC_DETECT_FROM = 25.0  # L/lambda: classic TMM raises LossOfAccuracyError
-GA_ACCURATE_UP_TO = {0.0: 0.2, 0.5: 0.1, 0.8: 0.1, 1.0: 0.1}  # rho_inf -> dt [s]: peak top
-# tension within 1 % (riser, heave, 100 bodies; 0.32 % at 0.2 s for rho_inf 0, 0.4-0.85 %
-# at 0.1 s for the others, 1.8-16 % at 0.2 s)
-GA_FAILS_FROM = 0.5  # s: Newton stalls at the touchdown node (StepFailure) from this dt on
+GA_ACCURATE_UP_TO = {0.0: 0.2, 0.5: 0.5, 0.8: 0.5, 1.0: 0.5}  # rho_inf -> dt [s]: peak top
+# tension within 1 % (riser, heave, 100 bodies, seabed reaction distributed over the bodies:
+# 0.17 % at 0.2 s for rho_inf 0, 0.09-0.25 % at 0.5 s for the others, 2.4-3 % at 1 s).
+# With the reaction lumped at the nodes it was 0.2 / 0.1 / 0.1 / 0.1 s.
+GA_FAILS_FROM = 2.0  # s: StepFailure (rho_inf = 1; the others run, 20-56 % off); with the
+# lumped seabed reaction Newton stalled at the touchdown node from 0.5 s on
 MOORDYN_DTM_100 = 3.0e-3  # s: largest stable dtM at 100 segments (stable dtM ~ segment length)
 MOORDYN_DTM_CAP = 4.0e-3  # s: seabed damping caps it whatever the segment count
 
