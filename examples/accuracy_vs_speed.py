@@ -26,7 +26,9 @@ output off by > 1 %), ``failed`` (the run or its statics failed; reason given),
 reference run; ``unreferenced`` when no reference exists (--no-new-reference).
 
 Reference per case: ours, a body ladder at the finest dt and a time-step ladder at the
-most bodies (generalized-alpha rho_inf 0.8, Riccati, 3-D, uniform); the finest of both is
+most bodies (generalized-alpha rho_inf 0.8, Riccati, 3-D, curvature-graded bodies: with
+uniform bodies 400 vs 800 still moved the touchdown excursion by 1.2-1.9 %); the finest of
+both is
 the reference; the change of every key output between the two finest rungs of each ladder
 is printed and must be < 0.1 % (else a rung is added, up to 800 bodies / dt 0.0025 s; the
 check's outcome is printed and kept in the cache). Cached in
@@ -40,7 +42,8 @@ Our sweep (not the full cross product):
 - main ladder: bodies 10/20/50/100/200/400 x dt 0.01/0.02/0.05/0.1/0.2/0.5 s without
   200 bodies at 0.2/0.5 s and 400 bodies at 0.1/0.2/0.5 s, plus dt 0.005 s at 50 and 100
   bodies; generalized-alpha rho_inf 0.8, Riccati, 3-D
-  (``planar = "off"``), uniform bodies;
+  (``planar = "off"``), uniform bodies; and the model of a tuned scene, curvature-graded
+  bodies with ``planar = "auto"``: bodies 20/30/50/100/200 x dt 0.05/0.1/0.2/0.5 s;
 - one-factor variations around the knee (the main ladder's cheapest run within 1 % on
   every key output; else its most accurate run): rho_inf 0.5 / 1.0 at the knee and at
   2 dt, rho_inf 0.0 at the knee; the Riccati / banded / classic linear solver at the knee
@@ -52,9 +55,9 @@ Our sweep (not the full cross product):
   stability estimate (:func:`pipeline_fmu.integrators.explicit.stability_estimate`) and at
   50 bodies with 0.9 and 1.5 x (more bodies are not affordable: its step shrinks with the
   body length).
-- main-ladder points that are rungs of the reference ladder (100/200/400 bodies at 0.01 s,
-  400 at 0.02 / 0.04 s) are taken from the reference computation when it was made with
-  the same code version (timed once; timing_note says so) instead of being run again.
+- sweep points equal to rungs of the reference ladder (100/200/400 graded bodies at
+  0.025 s, 400 at 0.05 s, 3-D) are taken from the reference computation when it was made
+  with the same code version (timed once; timing_note says so) instead of being run again.
 - Internal modes per body: NOT part of the sweep, this code has none (each body carries
   its 6 static interface modes only).
 - --budget MINUTES (default 25, for all selected cases together): each of our runs has a
@@ -240,7 +243,10 @@ def make_cases(quick: bool) -> dict[str, Case]:
             "jlay_barge": Case("jlay_barge", MODELS / "jlay_500m.toml",
                                "barge 140-160 s", _barge, 20.0, 10.0, rb, rd),
         }
-    rb, rd = (100, 200, 400), (0.04, 0.02, 0.01)
+    # references are curvature graded: at equal bodies they converge the touchdown
+    # excursion and the peak bending moment several times faster than uniform bodies
+    # (uniform 400 vs 800 still moved the touchdown excursion by 1.2-1.9 %)
+    rb, rd = (100, 200, 400), (0.05, 0.025)
     return {
         "scr_heave": Case("scr_heave", MODELS / "scr_1000m.toml",
                           "heave 2 m / 10 s (heave_2m_10s.csv)", heave, 50.0, 20.0, rb, rd),
@@ -521,7 +527,7 @@ def compute_reference(case: Case, suffix: str, extend: bool = True) -> dict:
 
     def get(b: int, h: float) -> dict:
         if (b, h) not in runs:
-            s = Setting("reference ladder", b, h)
+            s = Setting("reference ladder", b, h, grading="curvature")
             row, res = run_ours(case, s, repeats=1, keep_result=True)
             if row["status"] == "failed":
                 raise SystemExit(f"{case.name}: reference ladder run {b} bodies dt {h} failed:"
@@ -665,6 +671,8 @@ MAIN_DTS = (0.01, 0.02, 0.05, 0.1, 0.2, 0.5)
 # Newton needs the most iterations: expensive and uninformative)
 MAIN_DROP = ((200, 0.2), (200, 0.5), (400, 0.1), (400, 0.2), (400, 0.5))
 EXTRA_FINE = ((50, 0.005), (100, 0.005))
+GRADED_BODIES = (20, 30, 50, 100, 200)
+GRADED_DTS = (0.05, 0.1, 0.2, 0.5)
 
 
 def main_ladder(quick: bool, ref: dict | None) -> list[Setting]:
@@ -674,6 +682,9 @@ def main_ladder(quick: bool, ref: dict | None) -> list[Setting]:
         plan = [Setting("GA rho 0.8", b, h) for b in MAIN_BODIES for h in MAIN_DTS
                 if (b, h) not in MAIN_DROP]
         plan += [Setting("GA rho 0.8", b, h) for b, h in EXTRA_FINE]
+        # the model a tuned scene uses: curvature-graded bodies, planar where the case is
+        plan += [Setting("graded + planar auto", b, h, grading="curvature", planar="auto")
+                 for b in GRADED_BODIES for h in GRADED_DTS]
     if ref is not None:  # the reference run itself is not a sweep point
         plan = [s for s in plan if not (s.bodies == ref["bodies"]
                                         and abs(s.dt - ref["dt"]) < 1e-12)]
@@ -714,8 +725,9 @@ def variations(knee_b: int, knee_dt: float, quick: bool) -> list[Setting]:
 
 def newton_estimate(dt: float) -> float:
     """Newton iterations per generalized-alpha step, a rough fit of the measured counts on
-    the riser (1.1 at 0.01 s, ~4 at 0.05 s, ~8 at 0.1 s, ~15 at 0.2 s)."""
-    return min(1.0 + 70.0 * dt, 25.0)
+    the riser with the distributed seabed reaction (~2 at 0.01-0.05 s, 2.2 at 0.1 s, 3.3
+    at 0.2 s, 5 at 0.5 s)."""
+    return min(1.8 + 6.5 * dt, 25.0)
 
 
 @dataclass
@@ -840,7 +852,11 @@ def ours_sweep(case: Case, ref: dict | None, quick: bool, budget_s: float, model
     main = main_ladder(quick, ref)
     if ref is not None and same_code(ref["version"], code_version()):
         lad = {(q["bodies"], round(q["dt"], 9)): q for q in ref["ladder"]}
-        reuse = [st for st in main if (st.bodies, round(st.dt, 9)) in lad]
+        # the ladder runs are curvature graded, 3-D, rho_inf 0.8, Riccati
+        reuse = [st for st in main if (st.bodies, round(st.dt, 9)) in lad
+                 and st.grading == "curvature" and st.planar == "off"
+                 and st.integrator == "generalized-alpha" and st.rho_inf == 0.8
+                 and st.solver == "riccati"]
         for st in reuse:
             q = lad[(st.bodies, round(st.dt, 9))]
             r = skipped_row(case, st, 0.0)
