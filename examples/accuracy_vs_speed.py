@@ -580,7 +580,7 @@ def compute_reference(case: Case, suffix: str, extend: bool = True) -> dict:
     ref = dict(case=case.name, bodies=bodies[-1], dt=dts[-1], key=ko(ref_row),
                skip=skip, body_ladder=bodies, dt_ladder=dts, change_bodies=cb,
                change_dt=cd, passed=passed, version=code_version(),
-               settings="generalized-alpha rho_inf 0.8, riccati, planar off, uniform",
+               settings="generalized-alpha rho_inf 0.8, riccati, planar off, curvature graded",
                ladder=ladder, top_time=ref_res[0], top_position=ref_res[1],
                compute_time=time.perf_counter() - t_start, duration=case.duration,
                t_from=case.t_from)

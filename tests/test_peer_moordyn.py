@@ -169,10 +169,11 @@ def test_static_hold_100_segments(scr, scr_statics, dtM):
 def test_heave_response_agrees_with_moordyn(scr):
     """The riser under the 2 m / 10 s heave, 100 s, ours against MoorDyn at converged
     settings: the maximum and minimum top tension over t >= 20 s agree within 3 %.
-    Slow (~2-4 min): ours at 100 bodies and dt = 0.01 s (the touchdown contact needs the
-    small step: at 0.05 s the extremes move by 2-5 %, see examples/bench_dynamics.py),
-    MoorDyn at 200 segments and dtM = 0.5 ms. Measured by the benchmark: MoorDyn
-    1008.3 / 701.5 kN, ours 1021.9 / 689.8 kN (+1.3 %, -1.7 %).
+    Slow (~1-4 min): ours at 100 uniform bodies and dt = 0.01 s (chosen when the seabed
+    reaction was lumped at the nodes and the touchdown needed the small step; distributed
+    over the bodies, dt 0.2-0.5 s is as accurate, see examples/stability_map.py), MoorDyn at
+    200 segments and dtM = 0.5 ms. Measured: MoorDyn 1008.3 / 701.5 kN, ours
+    1020.7 / 691.3 kN (+1.2 %, -1.5 %); our graded 400-body reference 1013.0 / 696.8 kN.
 
     What differs between the models: MoorDyn lumps mass and drag at the nodes (drag on
     node velocities), bends through node angles, adds internal axial damping (BA = -0.8
