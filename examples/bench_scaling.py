@@ -26,7 +26,6 @@ Outputs: examples/results/bench_scaling.csv, examples/figures/bench_scaling.png
 
 Run:  .venv/bin/python examples/bench_scaling.py [--quick] [--no-rtf] [--kinds dynamics_step ...]
 
-examples/bench_dynamics.py's cost-per-step section calls :func:`dynamics_scaling` here.
 """
 from __future__ import annotations
 
@@ -183,8 +182,7 @@ def dynamics_step(scene, motion, n: int, steps: int, dt: float = 0.1) -> dict:
 
 
 def dynamics_scaling(scene, motion, n_list, dt: float = 0.1) -> tuple[list[dict], float, float]:
-    """Cost of one generalized-alpha step against bodies (the shared cost-per-step bench;
-    examples/bench_dynamics.py calls it). Returns (rows, CPU slope, wall slope) over
+    """Cost of one generalized-alpha step against bodies. Returns (rows, CPU slope, wall slope) over
     N >= 100."""
     rows = []
     log(f"\ndynamics: one generalized-alpha step, dt {dt} s, heave, from the static "

@@ -453,7 +453,7 @@ def secant_driver(motion, h: float, duration: float, t0: float = 0.0):
     velocity it lands exactly on x(t + h). With the motion's own velocity the point ends
     each Step 0.5 a h^2 off and jumps back at the next: ~1 mm at h = 0.05 s, against a
     top-segment stiffness EA / l ~ 1.8e8 N/m, and the sampled top tension of the riser
-    loses a few % of its dynamic range (examples/bench_dynamics.py, md-naive rows)."""
+    loses ~5 % of its dynamic range (peak -2..-3 %; measured on the riser's heave)."""
     n = int(math.ceil(duration / h - 1e-9)) + 1
     times = t0 + h * np.arange(n + 1)
     if hasattr(motion, "sample"):
