@@ -1211,7 +1211,8 @@ MARKERS = {"GA rho 0.8": ("o", "tab:blue"), "GA rho 0.5": ("s", "tab:cyan"),
            "GA rho 1.0": ("D", "tab:purple"), "GA rho 0.0": ("v", "tab:pink"),
            "explicit RK4": ("P", "tab:green"), "solver banded": ("<", "tab:olive"),
            "solver classic": (">", "tab:brown"), "planar auto": ("^", "tab:red"),
-           "graded": ("h", "gold"), "reference ladder": ("*", "navy")}
+           "graded": ("h", "gold"), "graded + planar auto": ("X", "darkorange"),
+           "reference ladder": ("*", "navy")}
 
 
 def plot(rows: list[dict], cases: list[str], path: Path, title: str) -> None:

@@ -27,6 +27,7 @@ from .results import StaticResult, atomic_write_bytes, atomic_write_text
 from .scene import Scene
 from .statics import solve_statics
 from .tmm import get_solver
+from .tmm.planar import NotPlanarError
 
 
 class Simulation:
@@ -140,7 +141,16 @@ class Simulation:
             raise StepFailure("non-finite top-end motion or tensioner force")
         if self.planar:
             self._check_planar(target)
-        new, info = self.integrator.step(self.state, dt, target, self._bottom)
+        try:
+            new, info = self.integrator.step(self.state, dt, target, self._bottom)
+        except NotPlanarError as exc:
+            # the state itself left the plane (an initial out-of-plane velocity, say):
+            # the reduced solve refuses it; the step had not changed the state
+            if self.planar_mode == "on":
+                raise StepFailure(f"planar = 'on' but the line leaves the plane at t = "
+                                  f"{self.state.t:.6g} s: {exc}") from exc
+            self._leave_plane()
+            new, info = self.integrator.step(self.state, dt, target, self._bottom)
         new.t = t + dt
         self.state = new
         self._outputs = None
@@ -163,6 +173,10 @@ class Simulation:
         if self.planar_mode == "on":
             raise StepFailure(f"planar = 'on' but the top end leaves the plane at t = "
                               f"{self.state.t:.6g} s: {why}")
+        self._leave_plane()
+
+    def _leave_plane(self) -> None:
+        """Go on in 3-D (planar = 'auto'): the full solver from here on."""
         self.solver = get_solver(self._solver_name)
         self.integrator.solver = self.solver
         self.planar = False

@@ -273,6 +273,46 @@ def test_dynamics_planar_equals_3d():
     assert np.ptp(p.top_tension) > 0.05 * np.mean(p.top_tension)
 
 
+@pytest.mark.parametrize("top,bottom", [("clamped", "free"), ("pinned", "pinned")])
+def test_out_of_plane_right_hand_side_is_refused(top, bottom):
+    """A right-hand side with an out-of-plane part has no planar answer: the reduced solve
+    says so (NotPlanarError) instead of dropping that part; the planar one is accepted."""
+    normal = np.array([np.sin(0.3), np.cos(0.3), 0.0])
+    s = random_planar_system(8, normal, top, bottom, seed=3)
+    PlanarTMM(normal).solve(s)  # planar: fine
+    U = out_of_plane_basis(normal)
+    rb = s.rb.copy()
+    rb[4, 6:] += 1e-5 * np.max(np.abs(s.rb)) * (U @ np.array([1.0, 0.0, 0.0]))
+    with pytest.raises(NotPlanarError, match="out-of-plane part"):
+        PlanarTMM(normal).solve(dataclasses.replace(s, rb=rb))
+
+
+def test_state_leaving_the_plane_goes_on_in_3d():
+    """An out-of-plane initial velocity (a pluck) on a planar scene: under "auto" the
+    simulation goes on in 3-D from the first step and equals a 3-D run; under "on" the
+    step fails with a clear message and the state is unchanged."""
+    scene = load_scene(MODELS / "scr_1000m.toml")
+    top_still = None
+    runs = {}
+    for mode in ("auto", "off", "on"):
+        sim = Simulation(scene, bodies=20, planar=mode)
+        sim.state.vel[5:15, 1] = 0.05  # m/s out of the x-z plane
+        top_still = TopState(sim.positions[0].copy(), np.eye(3), np.zeros(3), np.zeros(3))
+        if mode == "on":
+            before = sim.positions.copy()
+            with pytest.raises(StepFailure, match="leaves the plane"):
+                sim.step(0.0, 0.1, top_still)
+            assert np.array_equal(sim.positions, before)
+            continue
+        assert sim.planar == (mode == "auto")
+        for i in range(3):
+            sim.step(0.1 * i, 0.1, top_still)
+        assert not sim.planar
+        runs[mode] = sim.positions.copy()
+    assert np.max(np.abs(runs["auto"][:, 1])) > 1e-3  # it did move out of the plane
+    assert rel(runs["auto"], runs["off"]) < 1e-12
+
+
 # ---------------------------------------------------------------------------------------
 # (3) non-planar scenes and motions
 # ---------------------------------------------------------------------------------------

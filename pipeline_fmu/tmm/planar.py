@@ -306,6 +306,33 @@ def reduce_end(E: np.ndarray, fix: np.ndarray, val: np.ndarray, T: np.ndarray,
     return Er, fr, vr
 
 
+# out-of-plane share of the right-hand side above which the system is not planar: far
+# above rounding (a planar line leaves ~1e-16), far below any real out-of-plane load
+OUT_OF_PLANE_TOLERANCE = 1e-8
+
+
+@njit(cache=True)
+def _out_of_plane_share(rb, sn, T):
+    """max |out-of-plane part| / max |in-plane part| of the body and node right-hand sides
+    (components per node: the residual minus its projection T T^T on the plane)."""
+    out = 0.0
+    inp = 0.0
+    v = np.empty(6)
+    for k in range(rb.shape[0] + sn.shape[0]):
+        for half in range(2 if k < rb.shape[0] else 1):
+            for i in range(6):
+                v[i] = rb[k, 6 * half + i] if k < rb.shape[0] else sn[k - rb.shape[0], i]
+            for i in range(6):
+                p = 0.0
+                for c in range(3):
+                    t = T[0, c] * v[0] + T[1, c] * v[1] + T[2, c] * v[2] + T[3, c] * v[3] \
+                        + T[4, c] * v[4] + T[5, c] * v[5]
+                    p += T[i, c] * t
+                inp = max(inp, abs(p))
+                out = max(out, abs(v[i] - p))
+    return out / inp if inp > 0.0 else (0.0 if out == 0.0 else np.inf)
+
+
 class PlanarTMM(LinearSolver):
     """Riccati TMM on the planar reduction (3 unknowns per node) of a planar ChainSystem;
     ``normal`` (3,) is the unit normal of the vertical plane, global frame."""
@@ -323,6 +350,11 @@ class PlanarTMM(LinearSolver):
 
     def solve(self, system: ChainSystem) -> ChainSolution:
         s = system
+        # a right-hand side with an out-of-plane part (the state left the plane) has no
+        # planar answer: ignoring that part would stall Newton instead of saying why
+        if _out_of_plane_share(s.rb, s.sn, self.T) > OUT_OF_PLANE_TOLERANCE:
+            raise NotPlanarError("the out-of-balance forces have an out-of-plane part (the "
+                                 "line left the plane)")
         (E0, f0, v0), (EN, fN, vN) = self.reduced_ends(s)
         x, bad = planar_riccati_kernel(s.Kb, s.rb, s.Sn, s.sn, self.T, E0, f0, v0,
                                        EN, fN, vN)
