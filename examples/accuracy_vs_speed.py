@@ -50,7 +50,7 @@ Our sweep (not the full cross product):
   (classic fails on these long lines: recorded as failed with its loss-of-accuracy reason);
   ``planar = "auto"`` at the knee, half the bodies and twice the dt (the barge cases move
   out of plane, so "auto" means 3-D there); curvature grading (``grading = "curvature"``;
-  while that is not implemented it equals uniform) at the knee, 1/2 and 1/4 of its bodies
+  pipeline_fmu.grading) at the knee, 1/2 and 1/4 of its bodies
   and twice its dt; explicit RK4 at 20 bodies with dt = 0.5, 0.9 and 1.5 x its own
   stability estimate (:func:`pipeline_fmu.integrators.explicit.stability_estimate`) and at
   50 bodies with 0.9 and 1.5 x (more bodies are not affordable: its step shrinks with the
@@ -1327,7 +1327,8 @@ def main(argv=None) -> int:
                               for c in all_cases.values() if c.name in names),
         f"status: ok (worst <= {TOL:g} %), inaccurate, failed, skipped (--budget), reference",
         f"note: {NOTES}; planar 'auto' and grading 'curvature' are passed to the scene's "
-        "[discretisation] (they equal 3-D / uniform until implemented); MoorDyn on the "
+        "[discretisation] (planar 'auto' is 3-D on the barge cases: the motion leaves the "
+        "plane); MoorDyn on the "
         "tensioner case is driven along our reference's top-node track",
     ]
     if args.plan:
