@@ -34,7 +34,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .rotations import _a_coef, d_jac_left_inv_T, jac_left_inv, log, skew
+from .rotations import _a_coef, jac_left_inv, log, skew
 
 
 @njit(cache=True)

@@ -16,7 +16,6 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .rotations import skew
 
 
 @njit(cache=True)

@@ -59,7 +59,6 @@ import dataclasses
 import datetime as _dt
 import math
 import statistics
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Iterable, Sequence

@@ -25,7 +25,7 @@ from pipeline_fmu.integrators import StepFailure
 from pipeline_fmu.motion import TopMotion, TopState, load_motion
 from pipeline_fmu.plane import motion_is_planar, planar_normal, scene_plane
 from pipeline_fmu.rotations import euler_zyx, frame_from_axis
-from pipeline_fmu.scene import PointLoad, SceneError, scene_from_dict
+from pipeline_fmu.scene import SceneError, scene_from_dict
 from pipeline_fmu.simulation import Simulation, simulate
 from pipeline_fmu.tmm import ChainSystem, NotPlanarError, PlanarTMM, RiccatiTMM
 from pipeline_fmu.tmm.planar import plane_basis, reduce_end, reduce_system

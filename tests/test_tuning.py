@@ -17,7 +17,7 @@ from pipeline_fmu.key_outputs import key_outputs, relative_errors, worst_error
 from pipeline_fmu.motion import regular_heave
 from pipeline_fmu.scene import load_scene
 from pipeline_fmu.simulation import simulate
-from pipeline_fmu.tuning import (Setting, TuningInputError, parse_tolerance, tune,
+from pipeline_fmu.tuning import (TuningInputError, parse_tolerance, tune,
                                  write_tuned_scene)
 
 SCENE = """\
