@@ -148,9 +148,9 @@ def touchdown_arc_length(model: LineModel, r: np.ndarray, R: np.ndarray | None =
 
 @njit(cache=True)
 def _hermite_root(h0: float, m0: float, h1: float, m1: float) -> float:
-    """Root u in [0, 1] of the cubic Hermite height with end values h0 > 0 >= h1 and end
-    slopes m0, m1 (bisection to ~1e-15: the cubic may have three roots, bisection keeps
-    the one an interval walk from the top finds)."""
+    """A root u in [0, 1] of the cubic Hermite height with end values h0 > 0 >= h1 and end
+    slopes m0, m1, by 50 bisections (~1e-15); compiled because it runs at every recorded
+    step."""
     lo, hi = 0.0, 1.0
     for _ in range(50):
         u = 0.5 * (lo + hi)
