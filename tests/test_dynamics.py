@@ -577,3 +577,44 @@ def test_cli_bad_motion(case, tmp_path):
     assert path.name in proc.stderr
     assert f"row {row}" in proc.stderr
     assert column in proc.stderr
+
+
+def test_body_terms_equal_their_numpy_reading():
+    """DynamicModel.terms combines the kernels in one compiled pass (_combine_bodies); the
+    numpy reading of the same sum, kernel by kernel, must give the same residual,
+    stiffness and damping (the riser moving, in seabed contact; its scene has no waves: the
+    wave terms of hydro_loads are checked against finite differences in test_loads)."""
+    from pipeline_fmu.body import chain_internal
+    from pipeline_fmu.dynamics import _NO_DEPTHS, _NO_VEL
+    from pipeline_fmu.inertia import chain_inertia_rotated
+    from pipeline_fmu.loads import distributed_loads, hydro_loads, seabed_contact
+
+    scene = load_scene(MODELS / "scr_1000m.toml")
+    sim = Simulation(scene, bodies=30)
+    dyn, m = sim.dyn, sim.model
+    rng = np.random.default_rng(2)
+    cfg = sim.state.cfg
+    vel = rng.normal(size=(31, 6)) * np.array([0.5, 0.5, 0.5, 0.01, 0.01, 0.01])
+    acc = rng.normal(size=(31, 6)) * 0.2
+    terms = dyn.terms(cfg, vel, acc, 3.0)
+    r, R = cfg.r, cfg.R
+    v, w = np.ascontiguousarray(vel[:, :3]), np.ascontiguousarray(vel[:, 3:])
+    g, Kt, _ = chain_internal(r, R, m.props)
+    M, Qv = chain_inertia_rotated(r, R, v, w, m.L, m.mass, dyn.added_mass, dyn.M0, dyn.Pg,
+                                  dyn.LgT, True)
+    Qw, Kw = distributed_loads(r, m.L, m.w_sub, m.diameter, m.cdn, m.cdt, 0.0, _NO_DEPTHS,
+                               _NO_VEL, 1.0)
+    uw, aw = dyn.water_kinematics(cfg, 3.0)
+    depths, cvel = m.current_profile
+    Qh, Kh, Ch = hydro_loads(r, v, uw, aw, m.L, m.diameter, m.cdn, m.cdt, m.ca, m.rho, depths,
+                             cvel, True)
+    sb = scene.environment.seabed
+    Qs, Ks, Cs = seabed_contact(r, v, m.L, m.diameter, m.seabed_z, sb.stiffness, sb.damping)
+    assert np.abs(Qs).max() > 0.0  # the seabed takes part
+    qdd = np.concatenate([acc[:-1], acc[1:]], axis=1)
+    Fb = np.einsum("kij,kj->ki", M, qdd) + Qv + g - Qw - Qh - Qs
+    np.testing.assert_allclose(terms.Fb, Fb, rtol=0, atol=1e-12 * np.abs(Fb).max())
+    np.testing.assert_allclose(terms.Kb, Kt + Kw + Kh + Ks, rtol=0,
+                               atol=1e-12 * np.abs(Kt).max())
+    np.testing.assert_allclose(terms.Cb, Ch + Cs, rtol=0, atol=1e-12 * np.abs(Ch + Cs).max())
+    np.testing.assert_array_equal(terms.Mb, M)
