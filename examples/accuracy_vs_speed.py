@@ -126,6 +126,8 @@ try:
     import pipeline_fmu  # noqa: F401
 except ImportError:  # run from a checkout without installing
     sys.path.insert(0, str(ROOT))
+if str(HERE) not in sys.path:  # the sibling bench_scaling.py, also when loaded by path
+    sys.path.insert(0, str(HERE))
 
 from pipeline_fmu.key_outputs import (KEYS, KeyOutputs, key_outputs,  # noqa: E402
                                       key_outputs_from_series, relative_errors, worst_error)
@@ -358,20 +360,12 @@ _STATICS: dict[tuple, Any] = {}
 
 
 def statics_for(case: Case, bodies: int, grading: str = "uniform", planar: str = "off"):
-    """Static equilibrium (cached): the scene's statics settings, else a straight start in
-    10 increments; raises the first error if both fail."""
-    from pipeline_fmu.statics import solve_statics
+    """Static equilibrium (cached; bench_scaling.equilibrium: the scene's statics
+    settings, else a straight start in 10 increments)."""
+    from bench_scaling import equilibrium
     key = (case.name, bodies, grading, planar)
     if key not in _STATICS:
-        sc = scene_variant(case.scene, grading, planar)
-        try:
-            _STATICS[key] = solve_statics(sc, bodies=bodies)
-        except Exception as first:
-            try:
-                _STATICS[key] = solve_statics(sc, bodies=bodies, init="straight",
-                                              increments=10, cutbacks=10)
-            except Exception:
-                raise first from None
+        _STATICS[key] = equilibrium(scene_variant(case.scene, grading, planar), bodies)
     return _STATICS[key]
 
 

@@ -84,19 +84,24 @@ def fit_slope(n: list[float], y: list[float], n_min: float = 100.0) -> float:
 _STATICS: dict[int, object] = {}
 
 
-def statics_for(scene, bodies: int):
-    """Static equilibrium (cached): the scene's settings, else a straight start in 10
-    increments; raises the first error if both fail."""
+def equilibrium(scene, bodies: int):
+    """Static equilibrium: the scene's statics settings, else a straight start in 10
+    increments; raises the first error if both fail (shared with accuracy_vs_speed.py)."""
     from pipeline_fmu.statics import solve_statics
-    if bodies not in _STATICS:
+    try:
+        return solve_statics(scene, bodies=bodies)
+    except Exception as first:
         try:
-            _STATICS[bodies] = solve_statics(scene, bodies=bodies)
-        except Exception as first:
-            try:
-                _STATICS[bodies] = solve_statics(scene, bodies=bodies, init="straight",
-                                                 increments=10, cutbacks=10)
-            except Exception:
-                raise first from None
+            return solve_statics(scene, bodies=bodies, init="straight", increments=10,
+                                 cutbacks=10)
+        except Exception:
+            raise first from None
+
+
+def statics_for(scene, bodies: int):
+    """:func:`equilibrium`, cached per body count."""
+    if bodies not in _STATICS:
+        _STATICS[bodies] = equilibrium(scene, bodies)
     return _STATICS[bodies]
 
 
