@@ -21,6 +21,7 @@ import numpy as np
 import pytest
 
 from pipeline_fmu.integrators import StepFailure
+from pipeline_fmu.integrators.generalized_alpha import NO_CONVERGENCE
 from pipeline_fmu.motion import MotionError, TopMotion, TopState
 from pipeline_fmu.scene import load_scene
 from pipeline_fmu.simulation import Simulation, simulate
@@ -65,27 +66,36 @@ class Boom(Exception):
 
 
 class Failing:
-    """Wraps a callable; raises ``exc`` on its ``at``-th call."""
+    """Wraps a callable; raises ``exc`` on its ``at``-th call. With ``first`` the first call
+    returns ``first`` instead of calling through (a compiled Newton that reports no
+    convergence, so that the integrator halves the step and calls it again)."""
 
-    def __init__(self, fn, at: int, exc: BaseException):
-        self.fn, self.at, self.exc, self.calls = fn, at, exc, 0
+    def __init__(self, fn, at: int, exc: BaseException, first=None):
+        self.fn, self.at, self.exc, self.calls, self.first = fn, at, exc, 0, first
 
     def __call__(self, *args, **kwargs):
         self.calls += 1
         if self.calls == self.at:
             raise self.exc
+        if self.calls == 1 and self.first is not None:
+            return self.first
         return self.fn(*args, **kwargs)
 
 
-# The step of these tests makes 2 linear solves and 3 evaluations of the equations with
-# generalized-alpha (2 Newton iterations), 5 of each with explicit RK4: "later" is the last.
+# Generalized-alpha makes a step's whole Newton in one compiled call per substep
+# (GeneralizedAlpha._single -> ga_newton; no Python between its iterations): "newton" fails
+# that call, the first one, or (after a first call reporting no convergence, so the step
+# is halved) the one after the first half-step has already succeeded into the
+# integrator's buffers. Explicit RK4 makes 5 linear solves and 5 evaluations of the
+# equations: "later" is the last.
+
 ROLLBACK = {
     # name: (integrator, where, call number, exception)
-    "ga_solver_first": ("generalized-alpha", "solver", 1, Boom("linear solver")),
-    "ga_solver_later": ("generalized-alpha", "solver", 2, FloatingPointError("overflow")),
-    "ga_terms_first": ("generalized-alpha", "terms", 1, Boom("equations")),
-    "ga_terms_later": ("generalized-alpha", "terms", 3, MemoryError()),
-    "ga_ctrl_c": ("generalized-alpha", "terms", 2, KeyboardInterrupt()),
+    "ga_newton_first": ("generalized-alpha", "newton", 1, Boom("compiled Newton")),
+    "ga_newton_after_half_step": ("generalized-alpha", "newton", 3,
+                                  FloatingPointError("overflow")),
+    "ga_memory_after_half_step": ("generalized-alpha", "newton", 3, MemoryError()),
+    "ga_ctrl_c": ("generalized-alpha", "newton", 2, KeyboardInterrupt()),
     "explicit_solver": ("explicit", "solver", 2, Boom("linear solver")),
     "explicit_terms_later": ("explicit", "terms", 5, ZeroDivisionError("division")),
 }
@@ -115,6 +125,10 @@ def test_rollback_after_an_unexpected_exception(case):
         wrapper = type("FailingSolver", (), {"solve": staticmethod(failing),
                                             "name": solver.name})()
         sim.integrator.solver = wrapper
+    elif where == "newton":
+        failing = Failing(sim.integrator._single, at, exc,
+                          first=NO_CONVERGENCE if at > 1 else None)
+        sim.integrator._single = failing
     else:
         failing = Failing(sim.dyn.terms, at, exc)
         sim.dyn.terms = failing
@@ -123,6 +137,8 @@ def test_rollback_after_an_unexpected_exception(case):
     assert failing.calls == at  # it failed where the table says, inside the step
     if where == "solver":
         sim.integrator.solver = solver
+    elif where == "newton":
+        del sim.integrator._single  # back to the method
     else:
         del sim.dyn.terms  # back to the method
     sim._outputs = None  # recompute the outputs from the state (not a cached copy)
@@ -160,11 +176,6 @@ def lowering(sim: Simulation, z_end: float, steps: int, dt: float) -> list[TopSt
             for i in range(steps)]
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "Simulation.step does not check the top target against the seabed (the FMU does, "
-    "fmu/slave.py, and simulate() checks the table first): 1 m below it the step is accepted with a 32 MN top tension, 5 m below "
-    "it fails with a generic 'Newton did not converge'. simulation.py's step path is the "
-    "compiled-step helper's; reported to the lead (issue 9, part 3)."))
 @pytest.mark.parametrize("below", [1.0, 5.0])
 def test_top_end_below_the_seabed_is_refused(below):
     scene, statics = near_seabed()
