@@ -40,6 +40,9 @@ from .loads import (LoadScratch, friction_node, hydro_body, line_load_body, load
                     seabed_body, wetted_fraction)
 from .rotations import jac_inv_coefficients, log_to
 from .tmm.planar import reduce_body, reduce_node
+from .stretching import STRETCHING_CODES, stretched_kinematics_at
+from .waterline import (BAND_BELOW, BAND_IN, WaterlineScratch, band_body_loads,
+                        band_body_mass, body_band, near_surface_heights, waterline_scratch)
 from .waves import water_kinematics_at
 
 # end type codes (EndArrays.kind)
@@ -50,10 +53,13 @@ END_CODES = {"clamped": END_CLAMPED, "pinned": END_PINNED, "flexjoint": END_FLEX
 # LineArrays.par: scalar parameters
 P_RHO, P_SEABED_Z, P_K_BED, P_C_BED, P_MU_AX, P_MU_LAT, P_V_SLIP = 0, 1, 2, 3, 4, 5, 6
 P_RAY_A, P_RAY_B, P_WAVE_DEPTH, P_CURRENT_SCALE = 7, 8, 9, 10
-N_PAR = 11
-# LineArrays.flags
-F_QV, F_DRAG, F_SEABED, F_WAVES = 0, 1, 2, 3
-N_FLAGS = 4
+# the waterline (pipeline_fmu.waterline): the stretching code (pipeline_fmu.stretching) and
+# the height below which a body is below the band wherever the surface is [m]
+P_STRETCH, P_Z_CUT = 11, 12
+N_PAR = 13
+# LineArrays.flags (F_WATERLINE: bodies near the surface get their wetted loads)
+F_QV, F_DRAG, F_SEABED, F_WAVES, F_WATERLINE = 0, 1, 2, 3, 4
+N_FLAGS = 5
 
 
 class LineArrays(NamedTuple):
@@ -85,6 +91,10 @@ class LineArrays(NamedTuple):
     wave_phase: np.ndarray  # (c,) rad
     par: np.ndarray  # (N_PAR,) float64
     flags: np.ndarray  # (N_FLAGS,) int64
+    w_dry: np.ndarray  # (N,) dry weight m g [N/m]
+    buoy: np.ndarray  # (N,) buoyancy of a wet length, w_dry - w_sub [N/m]
+    half_band: np.ndarray  # (N,) D/2 [m], the half band of the section wet proportion
+    M0_dry: np.ndarray  # (N,12,12) reference mass without added mass, body frame
 
 
 class EndArrays(NamedTuple):
@@ -156,6 +166,7 @@ class Workspace(NamedTuple):
     Kr: np.ndarray  # (N,6,6) planar reduction of Kb
     Sr: np.ndarray  # (N+1,3,3) planar reduction of Sn
     s: AssemblyScratch
+    wl: WaterlineScratch
 
 
 def assembly_scratch() -> AssemblyScratch:
@@ -170,7 +181,8 @@ def workspace(n_bodies: int) -> Workspace:
     nb, nn = int(n_bodies), int(n_bodies) + 1
     z = np.zeros
     return Workspace(z((nb, 12)), z((nb, 12)), z((nn, 6)), z((nn, 6)), z((nb, 12, 12)),
-                     z((nn, 6, 6)), z((nb, 6, 6)), z((nn, 3, 3)), assembly_scratch())
+                     z((nn, 6, 6)), z((nb, 6, 6)), z((nn, 3, 3)), assembly_scratch(),
+                     waterline_scratch(nb))
 
 
 # ----------------------------------------------------------------------------------------
@@ -196,19 +208,33 @@ def rotary_inertia(model: LineModel) -> np.ndarray:
 
 def line_arrays(model: LineModel, quadratic_velocity_terms: bool = True, drag: bool = True,
                 rayleigh_mass: float = 0.0, rayleigh_stiffness: float = 0.0,
-                slip_velocity: float = 0.01, waves=None, inertia: bool = True) -> LineArrays:
+                slip_velocity: float = 0.01, waves=None, inertia: bool = True,
+                waterline: bool | None = None) -> LineArrays:
     """The model as :class:`LineArrays` (``waves``: a :class:`pipeline_fmu.waves.WaveField`
-    or None for still water; ``inertia=False`` leaves the mass arrays empty, for statics)."""
+    or None for still water; ``inertia=False`` leaves the mass arrays empty, for statics).
+    ``waterline``: whether bodies near the water surface get their wetted loads
+    (:mod:`pipeline_fmu.waterline`); None = the scene's ``environment.partial_submergence``
+    (off wherever there is no buoyancy, e.g. in air)."""
     c = lambda a: np.ascontiguousarray(np.asarray(a, dtype=np.float64))  # noqa: E731
     ma = added_mass(model)
+    env = model.scene.environment
+    w_dry = model.mass * env.gravity
+    buoy = w_dry - model.w_sub
+    if waterline is None:
+        waterline = bool(env.partial_submergence)
+    waterline = bool(waterline) and bool(np.any(buoy != 0.0))
     if inertia:
         M0 = np.stack([reference_mass(float(L), float(mk), float(a))
                        for L, mk, a in zip(model.L, model.mass, ma)])
         LgT = np.stack([reference_gauss_data(float(L))[1] for L in model.L])
     else:
         M0, LgT = np.zeros((0, 12, 12)), np.zeros((0, 4, 12, 3))
+    if inertia and waterline:
+        M0_dry = np.stack([reference_mass(float(L), float(mk), 0.0)
+                           for L, mk in zip(model.L, model.mass)])
+    else:
+        M0_dry = np.zeros((0, 12, 12))
     depths, cvel = model.current_profile
-    env = model.scene.environment
     sb = env.seabed
     par = np.zeros(N_PAR)
     par[P_RHO] = model.rho
@@ -231,13 +257,19 @@ def line_arrays(model: LineModel, quadratic_velocity_terms: bool = True, drag: b
     else:
         par[P_WAVE_DEPTH] = np.inf
         wa = tuple(np.zeros(0) for _ in range(6))
+    flags[F_WATERLINE] = int(waterline)
+    half_band = 0.5 * np.asarray(model.diameter, dtype=float)
+    wv = model.scene.waves
+    par[P_STRETCH] = STRETCHING_CODES[wv.stretching] if wv is not None else 0
+    par[P_Z_CUT] = -(float(np.sum(np.abs(wa[0]))) + float(np.max(half_band, initial=0.0)))
     return LineArrays(
         props=c(model.props), mass=c(model.mass), added_mass=c(ma), w_sub=c(model.w_sub),
         D=c(model.diameter), cdn=c(model.cdn), cdt=c(model.cdt), ca=c(model.ca), M0=c(M0),
         LgT=c(LgT), J_loc=c(rotary_inertia(model)), node_D=c(model.node_diameter),
         node_len=c(model.node_length), point_loads=c(model.point_loads), cur_depths=c(depths),
         cur_vel=c(np.reshape(cvel, (-1, 3))), wave_amp=wa[0], wave_omega=wa[1], wave_k=wa[2],
-        wave_cos=wa[3], wave_sin=wa[4], wave_phase=wa[5], par=par, flags=flags)
+        wave_cos=wa[3], wave_sin=wa[4], wave_phase=wa[5], par=par, flags=flags,
+        w_dry=c(w_dry), buoy=c(buoy), half_band=c(half_band), M0_dry=c(M0_dry))
 
 
 def end_arrays(model: LineModel) -> EndArrays:
@@ -440,6 +472,15 @@ def assemble(la, ends, tg, r, R, vel, acc, t, mode, coef, w_sub, T, ws) -> None:
     qdd = s.qdd
     y = s.y
     d = s.body.d
+    # the waterline: bodies below the band take the submerged path (the code as it was
+    # before the waterline, bit for bit); the others pipeline_fmu.waterline's wetted loads
+    wl_on = la.flags[F_WATERLINE] != 0
+    wl = ws.wl
+    z_cut = par[P_Z_CUT]
+    stretch = int(par[P_STRETCH])
+    if wl_on:
+        near_surface_heights(r, t, z_cut, not has_waves, la.wave_amp, la.wave_omega,
+                             la.wave_k, la.wave_cos, la.wave_sin, la.wave_phase, wl.h, wl.gh)
     for k in range(nb):
         ri = r[k]
         rj = r[k + 1]
@@ -459,9 +500,22 @@ def assemble(la, ends, tg, r, R, vel, acc, t, mode, coef, w_sub, T, ws) -> None:
         body_internal(ri, Ri, rj, Rj, L, p[1], p[2], p[3], p[4], tangent, ray_b > 0.0,
                       s.body, gk, Kt)
         zmid = 0.5 * (ri[2] + rj[2])
+        band = BAND_BELOW
+        if wl_on:
+            band = body_band(ri[2], rj[2], wl.h[k], wl.h[k + 1], la.half_band[k], z_cut)
         if static:
-            line_load_body(d, zmid, w_sub[k], L, la.D[k], la.cdn[k], la.cdt[k], rho,
-                           la.cur_depths, la.cur_vel, scale, tangent, s.loads, Q, K)
+            if band == BAND_BELOW:
+                line_load_body(d, zmid, w_sub[k], L, la.D[k], la.cdn[k], la.cdt[k], rho,
+                               la.cur_depths, la.cur_vel, scale, tangent, s.loads, Q, K)
+            else:
+                # w_sub is the weight of a wet length on the load path: dry = w_sub + buoy
+                band_body_loads(True, band, d, ri, vel[0], vel[0], t, L, w_sub[k] + la.buoy[k],
+                                la.buoy[k], la.half_band[k], la.D[k], la.cdn[k], la.cdt[k],
+                                la.ca[k], rho, la.cur_depths, la.cur_vel, 1.0, drag_on, False,
+                                la.wave_amp, la.wave_omega, la.wave_k, la.wave_cos,
+                                la.wave_sin, la.wave_phase, par[P_WAVE_DEPTH], stretch,
+                                wl.h[k], wl.h[k + 1], wl.gh[k], wl.gh[k + 1], scale, tangent,
+                                s.loads, wl, Q, K, C)
             if has_seabed:
                 seabed_body(ri[2], rj[2], 0.0, 0.0, d, L, la.D[k], z_bed, k_bed, 0.0,
                             tangent, Q, K, C)
@@ -479,43 +533,71 @@ def assemble(la, ends, tg, r, R, vel, acc, t, mode, coef, w_sub, T, ws) -> None:
                 qd[6 + i] = vj[i]
                 qdd[i] = acc[k, i]
                 qdd[6 + i] = acc[k + 1, i]
-            line_load_body(d, zmid, la.w_sub[k], L, la.D[k], la.cdn[k], la.cdt[k], 0.0,
-                           la.cur_depths, la.cur_vel, 1.0, tangent, s.loads, Q, K)
-            if has_waves:
-                water_kinematics_at(0.5 * (ri[0] + rj[0]), 0.5 * (ri[1] + rj[1]), zmid, t,
-                                    la.wave_amp, la.wave_omega, la.wave_k, la.wave_cos,
-                                    la.wave_sin, la.wave_phase, par[P_WAVE_DEPTH], s.uw, s.aw)
+            ma_k = la.added_mass[k]
+            if band == BAND_BELOW:
+                line_load_body(d, zmid, la.w_sub[k], L, la.D[k], la.cdn[k], la.cdt[k], 0.0,
+                               la.cur_depths, la.cur_vel, 1.0, tangent, s.loads, Q, K)
+                if has_waves:
+                    if stretch == 0:
+                        water_kinematics_at(0.5 * (ri[0] + rj[0]), 0.5 * (ri[1] + rj[1]), zmid,
+                                            t, la.wave_amp, la.wave_omega, la.wave_k,
+                                            la.wave_cos, la.wave_sin, la.wave_phase,
+                                            par[P_WAVE_DEPTH], s.uw, s.aw)
+                    else:
+                        stretched_kinematics_at(0.5 * (ri[0] + rj[0]), 0.5 * (ri[1] + rj[1]),
+                                                zmid, t, la.wave_amp, la.wave_omega, la.wave_k,
+                                                la.wave_cos, la.wave_sin, la.wave_phase,
+                                                par[P_WAVE_DEPTH], stretch, s.uw, s.aw)
+                else:
+                    for i in range(3):
+                        s.uw[i] = 0.0
+                        s.aw[i] = 0.0
+                # with the waterline on, a body below the band is wholly wet (also under a
+                # crest, above z = 0); without it, the midpoint switch of the old model
+                wet = 1.0 if wl_on else wetted_fraction(ri[2], rj[2])
+                hydro_body(d, vi, vj, s.uw, s.aw, zmid, wet, L,
+                           la.D[k], la.cdn[k], la.cdt[k], la.ca[k], rho, la.cur_depths,
+                           la.cur_vel, cur_scale, drag_on, tangent, s.loads, Q, K, C)
+                M0k = la.M0[k]
             else:
-                for i in range(3):
-                    s.uw[i] = 0.0
-                    s.aw[i] = 0.0
-            hydro_body(d, vi, vj, s.uw, s.aw, zmid, wetted_fraction(ri[2], rj[2]), L,
-                       la.D[k], la.cdn[k], la.cdt[k], la.ca[k], rho, la.cur_depths,
-                       la.cur_vel, cur_scale, drag_on, tangent, s.loads, Q, K, C)
+                fw, _ = band_body_loads(False, band, d, ri, vi, vj, t, L, la.w_dry[k],
+                                        la.buoy[k], la.half_band[k], la.D[k], la.cdn[k],
+                                        la.cdt[k], la.ca[k], rho, la.cur_depths, la.cur_vel,
+                                        cur_scale, drag_on, has_waves, la.wave_amp,
+                                        la.wave_omega, la.wave_k, la.wave_cos, la.wave_sin,
+                                        la.wave_phase, par[P_WAVE_DEPTH], stretch, wl.h[k],
+                                        wl.h[k + 1], wl.gh[k], wl.gh[k + 1], 1.0, tangent,
+                                        s.loads, wl, Q, K, C)
+                if band == BAND_IN:
+                    fw = band_body_mass(L, la.M0_dry[k], ma_k, wl.h[k], wl.h[k + 1],
+                                        la.half_band[k], wl)
+                    M0k = wl.Mw
+                else:
+                    M0k = la.M0_dry[k]
+                ma_k = ma_k * fw
             if has_seabed:
                 seabed_body(ri[2], rj[2], vi[2], vj[2], d, L, la.D[k], z_bed, k_bed, c_bed,
                             tangent, Q, K, C)
             # inertia: M qdd + Q_v (M also for the Rayleigh mass damping)
             if qv:
                 quadratic_velocity_force(ri, Ri, rj, Rj, vi[:3], vi[3:], vj[:3], vj[3:], L,
-                                         la.mass[k], la.added_mass[k], la.LgT[k], s.inertia,
-                                         s.Qv)
+                                         la.mass[k], ma_k, la.LgT[k], s.inertia, s.Qv)
             else:
                 for i in range(12):
                     s.Qv[i] = 0.0
             if tangent:
-                rotated_mass(la.M0[k], Ri, M)
+                rotated_mass(M0k, Ri, M)
                 for i in range(12):
                     a_i = 0.0
                     for j in range(12):
                         a_i += M[i, j] * qdd[j]
                     y[i] = a_i
             else:
-                rotated_mass_apply(la.M0[k], Ri, qdd, y, s.inertia)
+                rotated_mass_apply(M0k, Ri, qdd, y, s.inertia)
             for i in range(12):
                 Fb[i] = s.Qv[i] + gk[i] - Q[i] + y[i]
             if ray_a > 0.0:
-                rotated_mass_apply(la.M0[k], Ri, qd, y, s.inertia)
+                rotated_mass_apply(M0k, Ri, qd, y, s.inertia)
                 for i in range(12):
                     Fb[i] += ray_a * y[i]
                 if tangent:

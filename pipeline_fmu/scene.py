@@ -34,8 +34,11 @@ if TYPE_CHECKING:
 END_TYPES = ("clamped", "pinned", "flexjoint", "tensioner", "free")
 STARTS = ("catenary", "straight")
 WAVE_TYPES = ("regular", "jonswap")
-# wave kinematics above the mean water level (pipeline_fmu.stretching, DNV-RP-C205 3.3.3)
-STRETCHING_METHODS = ("none", "extrapolation", "wheeler")
+# wave kinematics above the mean water level (pipeline_fmu.stretching, DNV-RP-C205 3.3.3),
+# the issue's names: "vertical" = linear extrapolation from z = 0 ("extrapolation" is
+# accepted for it, DNV's name; DNV's "vertical stretching" is "none" here)
+STRETCHING_METHODS = ("none", "vertical", "wheeler")
+STRETCHING_ALIASES = {"extrapolation": "vertical"}
 INTEGRATORS = ("generalized-alpha", "explicit")
 
 
@@ -86,6 +89,10 @@ class Environment:
     current_depths: tuple[float, ...] = ()
     current_velocities: tuple[tuple[float, float, float], ...] = ()
     seabed: Seabed | None = None  # None = no seabed contact
+    # bodies near the water surface get buoyancy, added mass and hydrodynamic loads on their
+    # wetted length only, the dry weight above it (pipeline_fmu.waterline); False = every
+    # body fully submerged wherever it is (the model before issue 12)
+    partial_submergence: bool = True
 
     def current_at(self, z: np.ndarray) -> np.ndarray:
         """Current velocity [m/s] at heights z (global, z up), linear in depth, held constant
@@ -285,7 +292,7 @@ GEOMETRY_KEYS = ("wall_thickness", "youngs_modulus", "poisson_ratio", "steel_den
                  "contents_density", "internal_pressure", "yield_strength", "coatings",
                  "hydrodynamic_diameter", "buoyancy_modules")  # see pipeline_fmu.linetype
 DIRECT_KEYS = ("EA", "EI", "GJ", "mass_per_length", "buoyancy_diameter")
-WATER_ONLY_KEYS = ("water_depth", "water_density", "current", "seabed")
+WATER_ONLY_KEYS = ("water_depth", "water_density", "current", "seabed", "partial_submergence")
 REGULAR_WAVE_KEYS = ("height", "period", "phase")
 JONSWAP_WAVE_KEYS = ("significant_height", "peak_period", "gamma", "components", "seed")
 GAMMA_RANGE = (1.0, 7.0)  # DNV-RP-C205 range, where 1 - 0.287 ln(gamma) normalises well
@@ -607,7 +614,8 @@ def _environment(t: _Table) -> Environment:
     seabed = _seabed(seabed_table) if seabed_table is not None else None
     return Environment(gravity=gravity, medium="water", water_depth=depth,
                        water_density=density, current_depths=depths,
-                       current_velocities=velocities, seabed=seabed)
+                       current_velocities=velocities, seabed=seabed,
+                       partial_submergence=t.boolean("partial_submergence", True))
 
 
 def _current(t: _Table) -> tuple[tuple[float, ...], tuple[tuple[float, float, float], ...]]:
@@ -838,10 +846,8 @@ def _waves(t: _Table | None, env: Environment) -> Waves | None:
             t.fail(name, t.data[name], f"not used by {kind} waves (their keys are "
                    f"{', '.join(own + ('direction',))})")
     direction = math.radians(t.number("direction", 0.0))
-    if t.data.get("stretching") == "vertical":
-        t.fail("stretching", "vertical", "ambiguous: DNV-RP-C205's vertical stretching holds "
-               "the z = 0 kinematics above the mean water level, which is \"none\" here; "
-               "linear extrapolation from z = 0 is \"extrapolation\"")
+    if t.data.get("stretching") in STRETCHING_ALIASES:
+        t.data = {**t.data, "stretching": STRETCHING_ALIASES[t.data["stretching"]]}
     stretching = t.choice("stretching", STRETCHING_METHODS, "none", what="stretching")
     if kind == "regular":
         what = " (regular waves need their height H and period T)"
@@ -1286,6 +1292,8 @@ def _environment_to_dict(env: Environment) -> dict:
         out["seabed"] = {"stiffness": float(b.stiffness), "damping": float(b.damping),
                          "friction_axial": float(b.friction_axial),
                          "friction_lateral": float(b.friction_lateral)}
+    if not env.partial_submergence:
+        out["partial_submergence"] = False
     return out
 
 

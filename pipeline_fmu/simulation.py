@@ -34,6 +34,7 @@ from .statics import solve_statics
 from .tmm import get_solver
 from .tmm.planar import NotPlanarError
 from .warmup import ensure_compiled
+from .waterline import NO_WATERLINE, waterline_outputs_to, waterline_scratch, waterline_series_to
 
 
 
@@ -112,6 +113,9 @@ class Simulation:
                                       self.model.bottom.tensioner_force()])
         self._EI = np.ascontiguousarray(self.model.EI)
         self.last_info = StepInfo()
+        self._wl = None  # waterline scratch (allocated on first use)
+        self._s_nodes = np.ascontiguousarray(self.model.s, dtype=np.float64)
+        self._L = np.ascontiguousarray(self.model.L, dtype=np.float64)
 
     # -- boundary targets -------------------------------------------------------------
     def _fixed_target(self, k: int) -> EndTarget | None:
@@ -317,6 +321,28 @@ class Simulation:
         None without seabed contact."""
         return touchdown_arc_length(self.model, self.state.cfg.r, self.state.cfg.R)
 
+    def waterline(self) -> np.ndarray:
+        """The waterline of the current state against the instantaneous surface (the
+        scene's waves at the state's time, calm water z = 0 without), (7,): [arc length [m
+        from the top] of the first crossing going down the line (NO_WATERLINE = -1 if it
+        does not cross), its x, y, z [m], the wetted length [m], the effective tension [N]
+        and bending moment [N.m] there (0 without a crossing)]
+        (:func:`pipeline_fmu.waterline.waterline_outputs_to`)."""
+        out = self.outputs()
+        la = self.dyn.arrays
+        res = np.zeros(7)
+        if self._wl is None:
+            self._wl = waterline_scratch(self.model.n_bodies)
+        c = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
+        waterline_outputs_to(c(self.state.cfg.r), self._s_nodes, self._L, la.half_band,
+                             float(self.state.t), la.wave_amp, la.wave_omega, la.wave_k,
+                             la.wave_cos, la.wave_sin, la.wave_phase, c(out.tension),
+                             c(out.bending_moment), self._wl, res)
+        if self.scene.environment.medium != "water":
+            res[:] = 0.0
+            res[0] = NO_WATERLINE
+        return res
+
     @property
     def top_force(self) -> np.ndarray:
         """Force [N] and moment [N.m] the pipe exerts on the vessel (global)."""
@@ -436,6 +462,14 @@ class SimulationResult:
     newton_iterations: np.ndarray  # (n,) per step (0 at t0)
     wall_time: float
     extra: dict = field(default_factory=dict)
+    # the waterline against the instantaneous surface (Simulation.waterline): arc length
+    # [m from the top] of the first crossing, NO_WATERLINE (-1) when the line does not
+    # cross (position, tension and bending then 0), the wetted length [m]
+    waterline_arc_length: np.ndarray | None = None  # (n,)
+    waterline_position: np.ndarray | None = None  # (n,3)
+    wetted_length: np.ndarray | None = None  # (n,)
+    waterline_tension: np.ndarray | None = None  # (n,) N
+    waterline_bending_moment: np.ndarray | None = None  # (n,) N.m
 
     @property
     def top_tension(self) -> np.ndarray:
@@ -614,6 +648,15 @@ class _Recorder:
 
     def result(self, n: int, wall: float, times: np.ndarray) -> SimulationResult:
         sim = self.sim
+        la = sim.dyn.arrays
+        wl = np.full((n, 7), np.nan)
+        waterline_series_to(self.position[:n], np.ascontiguousarray(times[:n]), sim._s_nodes,
+                            sim._L, la.half_band, la.wave_amp, la.wave_omega, la.wave_k,
+                            la.wave_cos, la.wave_sin, la.wave_phase, self.tension[:n],
+                            self.bending[:n], waterline_scratch(sim.model.n_bodies), wl)
+        if sim.scene.environment.medium != "water":
+            wl[:] = 0.0
+            wl[:, 0] = NO_WATERLINE
         return SimulationResult(
             scene_name=sim.scene.name, integrator=sim.integrator_name, dt=sim.dt,
             arc_length=sim.model.s.copy(), time=times[:n].copy(),
@@ -622,4 +665,6 @@ class _Recorder:
             interface_moment=self.moment[:n], tension=self.tension[:n],
             bending_moment=self.bending[:n], top_force=self.top[:n],
             stroke=self.stroke[:n], touchdown=self.td[:n], newton_iterations=self.its[:n],
-            wall_time=wall, extra={"planar": sim.planar})
+            wall_time=wall, extra={"planar": sim.planar}, waterline_arc_length=wl[:, 0],
+            waterline_position=wl[:, 1:4], wetted_length=wl[:, 4], waterline_tension=wl[:, 5],
+            waterline_bending_moment=wl[:, 6])

@@ -1,7 +1,10 @@
 """Start configurations for the static Newton solver.
 
 - ``catenary``: the elastic catenary (with seabed touchdown where the line reaches the
-  seabed) through the two end points, evaluated at the nodes (seed paper, section 7). Node
+  seabed) through the two end points, evaluated at the nodes (seed paper, section 7); when
+  the top is above the water and the bottom below it (and the scene's wetted loads are on),
+  the two-weight catenary of :mod:`.catenary_two_weights`, dry weight above the surface and
+  submerged weight below. Node
   frames follow the catenary tangent; the catenary tension gives the interface forces.
   A free end's scene position is taken as the estimate of where the end will hang.
 - ``straight``: the unstretched line straight from the top, along the top axis when the top
@@ -20,6 +23,7 @@ from typing import Callable
 import numpy as np
 
 from .catenary import solve_catenary
+from .catenary_two_weights import solve_two_weight_catenary
 from .chain import Configuration
 from .line import LineModel
 from .loads import CONTACT_SMOOTHING
@@ -120,7 +124,43 @@ def _fixed_targets(model: LineModel) -> Callable[[float], tuple[Pose, Pose]]:
     return lambda lam: (top, bottom)
 
 
+def _two_weight_start(model: LineModel) -> Start | None:
+    """The two-weight catenary start for a line whose top is above the calm water and whose
+    bottom is below it, or None (not such a line, the wetted loads off, or no solution:
+    the caller falls back to the one-weight catenary). Newton then starts with the
+    scene's own weights: above the surface the dry weight (pipeline_fmu.waterline)."""
+    env = model.scene.environment
+    if env.medium != "water" or not env.partial_submergence:
+        return None
+    top, bottom = model.top.position, model.bottom.position
+    if not top[2] > 0.0 > bottom[2]:
+        return None
+    L = model.length
+    w_dry = float(np.sum(model.mass * env.gravity * model.L) / L)
+    w_sub = float(np.sum(model.w_sub * model.L) / L)
+    if w_dry <= 0.0 or w_dry == w_sub:
+        return None
+    EA = float(np.sum(model.props[:, 1] * model.L) / L)
+    zb = model.seabed_z
+    zb_use = float(zb) if np.isfinite(zb) and abs(bottom[2] - zb) < 1e-3 else None
+    try:
+        cat = solve_two_weight_catenary(top, bottom, L, w_dry, w_sub, EA, seabed_z=zb_use)
+    except (ValueError, RuntimeError):
+        return None
+    state = _place_nodes(model, cat)
+    r = np.ascontiguousarray(state.positions, dtype=float)
+    _settle_on_seabed(model, r)
+    R = _frames(model, state.tangents)
+    _apply_end_orientations(model, R)
+    return Start("catenary", Configuration(r, R), _fixed_targets(model), tension=state.tension,
+                 note="two-weight catenary (dry above the water, submerged below)",
+                 base_weight=np.array(model.w_sub, dtype=float))
+
+
 def catenary_start(model: LineModel) -> Start:
+    two = _two_weight_start(model)
+    if two is not None:
+        return two
     w = float(np.sum(model.w_sub * model.L) / model.length)
     if w <= 0.0:
         st = straight_start(model)

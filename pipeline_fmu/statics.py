@@ -24,6 +24,7 @@ from .results import StaticResult
 from .scene import Scene
 from .start import Start, start_configuration
 from .tmm import LinearSolver
+from .waterline import line_waterline
 from .warmup import ensure_compiled
 
 
@@ -229,6 +230,8 @@ def equilibrium_result(model: LineModel, cfg: Configuration, terms: StaticTerms,
                        start: Start, solver: str, iters, history, snapshots,
                        elapsed: float) -> StaticResult:
     out = line_outputs(model, cfg, terms.g - terms.Qb, terms.residual())
+    wl = line_waterline(model, cfg.r, 0.0, out.tension, out.bending_moment)
+    crosses = wl[0] >= 0.0 and model.scene.environment.medium == "water"
     return StaticResult(
         scene_name=model.scene.name, arc_length=model.s.copy(), positions=cfg.r.copy(),
         orientations=cfg.R.copy(), tension=out.tension, bending_moment=out.bending_moment,
@@ -238,6 +241,11 @@ def equilibrium_result(model: LineModel, cfg: Configuration, terms: StaticTerms,
         iterations_per_increment=iters, residual_history=history, solve_time=elapsed,
         start=start.kind, solver=solver, touchdown_arc_length=touchdown_arc_length(model, cfg.r, cfg.R),
         increment_positions=snapshots, note=start.note,
+        waterline_arc_length=float(wl[0]) if crosses else None,
+        waterline_position=wl[1:4].copy() if crosses else None,
+        waterline_tension=float(wl[5]) if crosses else None,
+        waterline_bending_moment=float(wl[6]) if crosses else None,
+        wetted_length=float(wl[4]) if model.scene.environment.medium == "water" else None,
     )
 
 

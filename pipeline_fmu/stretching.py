@@ -16,7 +16,9 @@ valid up to z = 0 only. Above it the profile must be continued ("stretched"); DN
   z > 0 (DNV's "vertical stretching"; today's behaviour of :mod:`pipeline_fmu.waves`,
   unchanged, bit for bit). Points above the surface are not clamped: deciding what is
   wet is the caller's job (:mod:`pipeline_fmu.waterline`).
-* ``"extrapolation"`` (code 1): linear extrapolation from z = 0 with the gradient there,
+* ``"vertical"`` (code 1; ``"extrapolation"`` is accepted for it): linear extrapolation
+  from z = 0 with the gradient there (issue 12's name; DNV calls it "linear
+  extrapolation", and DNV's own "vertical stretching" is ``"none"`` here),
   C(z) = C(0) + z C'(0) = coth(kh) + k z,  S(z) = 1 + k z coth(kh)  for 0 < z <= eta,
   Airy below z = 0.
 * ``"wheeler"`` (code 2): Wheeler stretching; the kinematics at z are Airy's at the
@@ -24,7 +26,7 @@ valid up to z = 0 only. Above it the profile must be continued ("stretched"); DN
   surface z = eta gets the values of z = 0 and the seabed keeps its own; eta is the total
   elevation (the sum of all components), the same z_s for every component.
 
-For ``"extrapolation"`` and ``"wheeler"`` a point above the instantaneous surface gets the
+For ``"vertical"`` and ``"wheeler"`` a point above the instantaneous surface gets the
 values of the surface point straight below it (z clamped to eta), so that loads weighted
 by a section's wet proportion stay continuous in the splash zone. The accelerations are
 stretched with the same factors as the velocities (the local derivative of the stretched
@@ -40,9 +42,9 @@ import math
 import numpy as np
 from numba import njit
 
-from .scene import STRETCHING_METHODS
+from .scene import STRETCHING_ALIASES, STRETCHING_METHODS
 
-STRETCH_NONE, STRETCH_EXTRAPOLATION, STRETCH_WHEELER = 0, 1, 2
+STRETCH_NONE, STRETCH_VERTICAL, STRETCH_WHEELER = 0, 1, 2
 # the scene's names (pipeline_fmu.scene.STRETCHING_METHODS) in code order
 STRETCHING_CODES = {name: code for code, name in enumerate(STRETCHING_METHODS)}
 
@@ -77,7 +79,7 @@ def stretched_kinematics_at(x: float, y: float, z: float, t: float, amplitude: n
     extrap = False
     if method == STRETCH_NONE:
         ze = 0.0 if z > 0.0 else z
-    elif method == STRETCH_EXTRAPOLATION:
+    elif method == STRETCH_VERTICAL:
         zc = eta if z > eta else z
         if zc > 0.0:
             extrap = True
@@ -146,7 +148,7 @@ def _stretched_kernel(points, t, amplitude, omega, k, cos_dir, sin_dir, phase, d
 def stretching_code(method: str) -> int:
     """The STRETCH_* code of a method name; ValueError naming the choices otherwise."""
     try:
-        return STRETCHING_CODES[method]
+        return STRETCHING_CODES[STRETCHING_ALIASES.get(method, method)]
     except (KeyError, TypeError):
         raise ValueError(f"unknown stretching {method!r}; expected one of "
                          f"{', '.join(STRETCHING_METHODS)}") from None
@@ -156,7 +158,7 @@ def stretched_kinematics(field, points, t: float, method: str = "none"
                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Velocity (n,3) [m/s], acceleration (n,3) [m/s^2] and surface elevation (n,) [m] of a
     :class:`pipeline_fmu.waves.WaveField` at points (n,3) (global) and time t [s],
-    stretched by ``method`` ("none", "extrapolation" or "wheeler")."""
+    stretched by ``method`` ("none", "vertical" (= "extrapolation") or "wheeler")."""
     code = stretching_code(method)
     p = np.ascontiguousarray(np.atleast_2d(np.asarray(points, dtype=float)))
     if p.ndim != 2 or p.shape[1] != 3:

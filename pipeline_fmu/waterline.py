@@ -72,9 +72,14 @@ Everything writes into arrays the caller owns and allocates nothing.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
+
+from .loads import current_at, line_load_body, morison_drag_to
+from .stretching import stretched_kinematics_at
+from .waves import water_kinematics_at
 
 # Gauss-Legendre on [-1, 1]: 4 points (exact to degree 7), 5 points (to degree 9)
 _X4, _W4 = np.polynomial.legendre.leggauss(4)
@@ -463,3 +468,290 @@ def wetted_length(r: np.ndarray, L: np.ndarray, delta: np.ndarray, t: float,
             f += qw[g]
         total += L[b] * f
     return total
+
+
+# ----------------------------------------------------------------------------------------
+# the band classification of the compiled assembly (pipeline_fmu.assembly.assemble)
+# ----------------------------------------------------------------------------------------
+
+BAND_BELOW, BAND_IN, BAND_ABOVE = 0, 1, 2
+
+
+class WaterlineScratch(NamedTuple):
+    """Work arrays of the wetted loads in the compiled assembly (allocated once per line,
+    :func:`waterline_scratch`)."""
+
+    h: np.ndarray  # (N+1,) node heights above the surface [m]
+    gh: np.ndarray  # (N+1,3) their gradients dh/dr
+    qs: np.ndarray  # (NQ_MAX,) quadrature points
+    qw: np.ndarray  # (NQ_MAX,)
+    qv: np.ndarray  # (NQ_MAX,)
+    W: np.ndarray  # (4,) wetted Hermite weights
+    dWi: np.ndarray  # (4,)
+    dWj: np.ndarray  # (4,)
+    Hm: np.ndarray  # (4,4) wetted mass integrals
+    Am: np.ndarray  # (2,2)
+    Mw: np.ndarray  # (12,12) body-frame mass of a body in the band
+    rc: np.ndarray  # (3,) wetted centroid
+    qL: np.ndarray  # (3,) wetted load per body length
+    uw: np.ndarray  # (3,) water velocity at the centroid
+    aw: np.ndarray  # (3,)
+    U: np.ndarray  # (3,) current at the centroid
+    Qd: np.ndarray  # (3,) drag
+    Jd: np.ndarray  # (3,3) d qL / d d
+    Jv: np.ndarray  # (3,3) d qL / d v_rel
+
+
+def waterline_scratch(n_bodies: int) -> WaterlineScratch:
+    nn = int(n_bodies) + 1
+    z = np.zeros
+    return WaterlineScratch(z(nn), z((nn, 3)), z(NQ_MAX), z(NQ_MAX), z(NQ_MAX), z(4), z(4),
+                            z(4), z((4, 4)), z((2, 2)), z((12, 12)), z(3), z(3), z(3), z(3),
+                            z(3), z(3), z((3, 3)), z((3, 3)))
+
+
+@njit(cache=True)
+def near_surface_heights(r: np.ndarray, t: float, z_cut: float, calm: bool,
+                         amplitude: np.ndarray,
+                         omega: np.ndarray, k: np.ndarray, cos_dir: np.ndarray,
+                         sin_dir: np.ndarray, phase: np.ndarray, h: np.ndarray,
+                         gh: np.ndarray) -> None:
+    """h (N+1,) and gh (N+1,3) as :func:`node_surface_heights`, but only at the nodes of
+    bodies that reach above z_cut [m] (a node above it or next to one); a body wholly
+    below z_cut = -(sum of the wave amplitudes + the largest half band) is below the band
+    wherever the surface is, and its nodes keep h = z (not read). Calm water (``calm``, or
+    no components): h = z, gh = e_z at every node, no trigonometry."""
+    n = r.shape[0]
+    calm = calm or amplitude.shape[0] == 0
+    for m in range(n):
+        near = r[m, 2] > z_cut or (m > 0 and r[m - 1, 2] > z_cut) \
+            or (m < n - 1 and r[m + 1, 2] > z_cut)
+        if calm or not near:
+            h[m] = r[m, 2]
+            gh[m, 0] = 0.0
+            gh[m, 1] = 0.0
+            gh[m, 2] = 1.0
+        else:
+            h[m] = surface_height(r[m, 0], r[m, 1], r[m, 2], t, amplitude, omega, k, cos_dir,
+                                  sin_dir, phase, gh[m])
+
+
+@njit(cache=True)
+def body_band(zi: float, zj: float, hi: float, hj: float, half_band: float,
+              z_cut: float) -> int:
+    """BAND_BELOW if a body (node heights zi, zj [m]; heights above the surface hi, hj)
+    lies below the band (max h <= -half_band, or both nodes below z_cut, where hi, hj are
+    not read), BAND_ABOVE if above it (min h >= half_band), else BAND_IN."""
+    if zi <= z_cut and zj <= z_cut:
+        return BAND_BELOW
+    if max(hi, hj) <= -half_band:
+        return BAND_BELOW
+    if min(hi, hj) >= half_band:
+        return BAND_ABOVE
+    return BAND_IN
+
+
+@njit(cache=True)
+def band_body_loads(static: bool, band: int, d: np.ndarray, ri: np.ndarray, vi: np.ndarray,
+                    vj: np.ndarray, t: float, L: float, w_dead: float, buoy: float,
+                    half_band: float, D: float, cdn: float, cdt: float, ca: float,
+                    rho: float, cur_depths: np.ndarray, cur_vel: np.ndarray,
+                    cur_scale: float, drag_on: bool, has_waves: bool, amplitude: np.ndarray,
+                    omega: np.ndarray, k: np.ndarray, cos_dir: np.ndarray,
+                    sin_dir: np.ndarray, phase: np.ndarray, depth: float, method: int,
+                    hi: float, hj: float, gi: np.ndarray, gj: np.ndarray, scale: float,
+                    tangent: bool, ls, wl: WaterlineScratch, Q: np.ndarray, K: np.ndarray,
+                    C: np.ndarray) -> tuple[float, float]:
+    """The distributed loads of a body that is not below the band (``band`` BAND_IN or
+    BAND_ABOVE), added to Q (12) and, with ``tangent``, K = -dQ/dx and C = -dQ/dv
+    (12x12), in the layout of :func:`pipeline_fmu.loads.spread_add`.
+
+    Every such body carries its dead weight w_dead [N/m] (the dry weight m g) along -z
+    over its whole length. In the band it also gets, over its wetted part only (the
+    weights of :func:`wetted_hermite_weights` at the node heights hi, hj with gradients
+    gi, gj; :func:`spread_wetted_load`, with the waterline's own stiffness): the buoyancy
+    buoy [N/m] along +z; in statics (``static``) the steady current's drag at the wetted
+    centroid r_c (times ``scale``, like the weights); in dynamics Morison drag on the
+    relative velocity u_w + U - v(s_c) at r_c (v(s_c) the structure's velocity there,
+    damping by :func:`spread_wetted_damping`) and the Froude-Krylov plus hydrodynamic-mass
+    inertia (1 + Ca) rho A a_w,n, with the wave kinematics at r_c stretched by ``method``
+    (:mod:`pipeline_fmu.stretching`; code 0 = today's :func:`waves.water_kinematics_at`).
+    ``ls`` is a :class:`pipeline_fmu.loads.LoadScratch`. Returns (f, s_c), the wetted
+    fraction and centroid (0, 0.5 above the band)."""
+    line_load_body(d, 0.0, w_dead, L, D, cdn, cdt, 0.0, cur_depths, cur_vel, scale, tangent,
+                   ls, Q, K)
+    if band != BAND_IN:
+        return 0.0, 0.5
+    W = wl.W
+    f, s_c = wetted_hermite_weights(hi, hj, half_band, wl.qs, wl.qw, wl.qv, W, wl.dWi,
+                                    wl.dWj)
+    qL = wl.qL
+    Jd = wl.Jd
+    Jv = wl.Jv
+    for a in range(3):
+        qL[a] = 0.0
+        for b in range(3):
+            Jd[a, b] = 0.0
+            Jv[a, b] = 0.0
+    qL[2] = scale * buoy * L
+    rc = wl.rc
+    for a in range(3):
+        rc[a] = ri[a] + s_c * d[a]
+    cn = 0.5 * rho * cdn * D
+    ct = 0.5 * rho * cdt * np.pi * D
+    U = wl.U
+    if static:
+        if cur_depths.shape[0] > 0 and rho > 0.0:
+            current_at(rc[2], cur_depths, cur_vel, 1.0, U)
+            if U[0] * U[0] + U[1] * U[1] + U[2] * U[2] > 0.0:
+                morison_drag_to(d, U, cn, ct, wl.Qd, Jd, Jv, tangent)
+                for a in range(3):
+                    qL[a] += scale * wl.Qd[a]
+                    for b in range(3):
+                        Jd[a, b] *= scale
+        spread_wetted_load(d, qL, Jd, W, wl.dWi, wl.dWj, gi, gj, tangent, Q, K)
+        return f, s_c
+    uw = wl.uw
+    aw = wl.aw
+    if has_waves:
+        if method == 0:
+            water_kinematics_at(rc[0], rc[1], rc[2], t, amplitude, omega, k, cos_dir, sin_dir,
+                                phase, depth, uw, aw)
+        else:
+            stretched_kinematics_at(rc[0], rc[1], rc[2], t, amplitude, omega, k, cos_dir,
+                                    sin_dir, phase, depth, method, uw, aw)
+    else:
+        for a in range(3):
+            uw[a] = 0.0
+            aw[a] = 0.0
+    vrel = wl.Qd  # reused: the relative velocity, then nothing else
+    for a in range(3):
+        vrel[a] = uw[a] - ((1.0 - s_c) * vi[a] + s_c * vj[a])
+    if cur_depths.shape[0] > 0:
+        current_at(rc[2], cur_depths, cur_vel, cur_scale, U)
+        for a in range(3):
+            vrel[a] += U[a]
+    if rho > 0.0 and drag_on and vrel[0] ** 2 + vrel[1] ** 2 + vrel[2] ** 2 > 0.0:
+        Qb = ls.Qb
+        morison_drag_to(d, vrel, cn, ct, Qb, Jd, Jv, tangent)
+        for a in range(3):
+            qL[a] += Qb[a]
+    a2 = aw[0] ** 2 + aw[1] ** 2 + aw[2] ** 2
+    if rho > 0.0 and a2 > 0.0:
+        ell = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+        tv = ls.t
+        for a in range(3):
+            tv[a] = d[a] / ell
+        cfk = (1.0 + ca) * rho * 0.25 * np.pi * D ** 2 * L
+        at = aw[0] * tv[0] + aw[1] * tv[1] + aw[2] * tv[2]
+        for a in range(3):
+            qL[a] += cfk * (aw[a] - at * tv[a])
+            if tangent:
+                for b in range(3):
+                    an_b = aw[b] - at * tv[b]
+                    Pn = (1.0 if a == b else 0.0) - tv[a] * tv[b]
+                    Jd[a, b] -= cfk * (tv[a] * an_b + at * Pn) / ell
+    spread_wetted_load(d, qL, Jd, W, wl.dWi, wl.dWj, gi, gj, tangent, Q, K)
+    if tangent:
+        spread_wetted_damping(d, Jv, W, s_c, C)
+    return f, s_c
+
+
+@njit(cache=True)
+def band_body_mass(L: float, M0_dry: np.ndarray, ma_normal: float, hi: float, hj: float,
+                   half_band: float, wl: WaterlineScratch) -> float:
+    """wl.Mw (12,12) = the body-frame mass of a body in the band: its dry mass M0_dry
+    (:func:`pipeline_fmu.inertia.reference_mass` with no added mass) plus the normal added
+    mass ma_normal [kg/m] of its wetted part (:func:`wetted_added_mass`). Returns the
+    wetted fraction."""
+    f = wetted_mass_integrals(hi, hj, half_band, wl.qs, wl.qw, wl.qv, wl.Hm, wl.Am)
+    Mw = wl.Mw
+    for a in range(12):
+        for b in range(12):
+            Mw[a, b] = M0_dry[a, b]
+    wetted_added_mass(L, ma_normal, 0.0, wl.Hm, wl.Am, Mw)
+    return f
+
+
+# ----------------------------------------------------------------------------------------
+# outputs of a line state
+# ----------------------------------------------------------------------------------------
+
+NO_WATERLINE = -1.0  # waterline arc length [m] of a line that does not cross the surface
+
+
+@njit(cache=True)
+def waterline_outputs_to(r: np.ndarray, s_nodes: np.ndarray, L: np.ndarray,
+                         half_band: np.ndarray, t: float, amplitude: np.ndarray,
+                         omega: np.ndarray, k: np.ndarray, cos_dir: np.ndarray,
+                         sin_dir: np.ndarray, phase: np.ndarray, tension: np.ndarray,
+                         bending: np.ndarray, wl: WaterlineScratch, out: np.ndarray) -> None:
+    """The waterline outputs of one line state into out (7,): [arc length of the first
+    crossing going down from the top (:func:`waterline_crossing`; NO_WATERLINE if the line
+    does not cross), its x, y, z, the wetted length (:func:`wetted_length`), the tension and
+    the bending moment there (linear in arc length between the node values ``tension``,
+    ``bending`` (N+1,))]. Without a crossing the position, tension and bending are 0.
+    Units m, m, N, N.m; ``wl`` scratch."""
+    pos = wl.rc
+    b, arc = waterline_crossing(r, s_nodes, t, amplitude, omega, k, cos_dir, sin_dir, phase,
+                                pos, wl.qL)
+    out[4] = wetted_length(r, L, half_band, t, amplitude, omega, k, cos_dir, sin_dir, phase,
+                           wl.h, wl.gh, wl.qs, wl.qw, wl.qv)
+    if b < 0:
+        out[0] = NO_WATERLINE
+        out[1] = 0.0
+        out[2] = 0.0
+        out[3] = 0.0
+        out[5] = 0.0
+        out[6] = 0.0
+        return
+    ds = s_nodes[b + 1] - s_nodes[b]
+    lam = (arc - s_nodes[b]) / ds if ds > 0.0 else 0.0
+    out[0] = arc
+    out[1] = pos[0]
+    out[2] = pos[1]
+    out[3] = pos[2]
+    out[5] = tension[b] + lam * (tension[b + 1] - tension[b])
+    out[6] = bending[b] + lam * (bending[b + 1] - bending[b])
+
+
+@njit(cache=True)
+def waterline_series_to(position: np.ndarray, times: np.ndarray, s_nodes: np.ndarray,
+                        L: np.ndarray, half_band: np.ndarray, amplitude: np.ndarray,
+                        omega: np.ndarray, k: np.ndarray, cos_dir: np.ndarray,
+                        sin_dir: np.ndarray, phase: np.ndarray, tension: np.ndarray,
+                        bending: np.ndarray, wl: WaterlineScratch, out: np.ndarray) -> None:
+    """:func:`waterline_outputs_to` for every recorded state: position (n,N+1,3) at times
+    (n,), tension and bending (n,N+1), into out (n,7). Rows with non-finite positions (not
+    reached) are NaN."""
+    for i in range(position.shape[0]):
+        ok = True
+        for m in range(position.shape[1]):
+            for c in range(3):
+                if not np.isfinite(position[i, m, c]):
+                    ok = False
+        if not ok:
+            for c in range(7):
+                out[i, c] = np.nan
+            continue
+        waterline_outputs_to(position[i], s_nodes, L, half_band, times[i], amplitude, omega,
+                             k, cos_dir, sin_dir, phase, tension[i], bending[i], wl, out[i])
+
+
+def line_waterline(model, r: np.ndarray, t: float, tension: np.ndarray,
+                   bending: np.ndarray, waves=None) -> np.ndarray:
+    """The waterline outputs (7,) of :func:`waterline_outputs_to` for a
+    :class:`pipeline_fmu.line.LineModel` at node positions r (N+1,3) and time t [s] in
+    ``waves`` (a :class:`pipeline_fmu.waves.WaveField`, None = calm water)."""
+    if waves is not None and waves.n_components > 0:
+        wa = tuple(np.ascontiguousarray(a, dtype=float) for a in (
+            waves.amplitude, waves.omega, waves.k, np.cos(waves.direction),
+            np.sin(waves.direction), waves.phase))
+    else:
+        wa = tuple(np.zeros(0) for _ in range(6))
+    out = np.zeros(7)
+    c = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
+    waterline_outputs_to(c(r), c(model.s), c(model.L), c(0.5 * np.asarray(model.diameter)),
+                         float(t), *wa, c(tension), c(bending),
+                         waterline_scratch(model.n_bodies), out)
+    return out

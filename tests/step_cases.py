@@ -24,6 +24,13 @@ commit before the compiled step) wrote bit for bit, apart from what main changed
 purpose: the flexjoint riser's top force (the joint's spring moment is now in the
 reaction, 2.3e-3 of its largest value) and the lazy wave (its buoyancy modules are now
 given as a line type: positions move by 8.6e-7, tensions by 2.9e-6).
+
+The four scenes hang off at z = 0 and the heave lifts the top out of the water, where since
+issue 12 the bodies near the surface get their wetted loads (pipeline_fmu.waterline): a
+change of the physics, not of the step. So that this comparison stays about the step, the
+cases run the model the reference was written by, every body fully submerged
+(``[environment] partial_submergence = false``, on code that has the key); the wetted
+model on these scenes is measured in docs/waterline.md.
 """
 from __future__ import annotations
 
@@ -43,7 +50,16 @@ CASES = ("riser_planar", "riser_flexjoint_3d", "jlay_barge", "lazy_wave_loads")
 
 
 def case_setup(name: str):
-    """(scene, bodies, motion) of one case."""
+    """(scene, bodies, motion) of one case, in the fully submerged model of the reference
+    (module docstring)."""
+    sc, bodies, motion = _case_setup(name)
+    if "partial_submergence" in {f.name for f in dataclasses.fields(sc.environment)}:
+        sc = dataclasses.replace(sc, environment=dataclasses.replace(
+            sc.environment, partial_submergence=False))
+    return sc, bodies, motion
+
+
+def _case_setup(name: str):
     from pipeline_fmu.motion import load_motion
     from pipeline_fmu.scene import End, PointLoad, Waves, load_scene
 

@@ -320,7 +320,7 @@ def _check_model_description(path, n_bodies, nodes, tensioner, statics, scene):
     expected = (list(inputs) + ["solver.time_step", "solver.rho_inf", "current.speed_scale"]
                 + [f"top.{c}" for c in ("fx", "fy", "fz", "mx", "my", "mz")]
                 + ["top_tension"] + (["top.stroke"] if tensioner else [])
-                + ["touchdown.arc_length", "max_bending_moment"]
+                + ["touchdown.arc_length", "waterline.arc_length", "max_bending_moment"]
                 + [f"node[{i}].{f}" for i in nodes for f in NODE_FIELDS]
                 + ["solver.newton_iterations", "solver.substeps"])
     assert [v.name for v in md.modelVariables] == expected
@@ -369,7 +369,8 @@ def test_default_scene_validates(scr_fmu):
     assert scr_fmu.model_identifier == "PipelineFMU_scr_1000m"
 
 
-@pytest.mark.parametrize("name", ["paper_example", "lazy_wave", "jlay_500m"])
+@pytest.mark.parametrize("name", ["paper_example", "lazy_wave", "jlay_500m",
+                                  "splash_zone_hose", "jlay_500m_tower_top"])
 def test_shipped_scenes_validate_and_run(name, build_dir, request):
     if name == "paper_example":
         res = request.getfixturevalue("paper_fmu")
@@ -391,6 +392,13 @@ def test_shipped_scenes_validate_and_run(name, build_dir, request):
     for k in range(2):
         s.fmu.doStep(0.1 * k, 0.1)
     td = s.get("touchdown.arc_length")[0]
+    wl = s.get("waterline.arc_length")[0]
+    if statics.waterline_arc_length is None:
+        assert wl == -1.0
+    elif scene.waves is None:  # calm water: the static waterline, to the first steps
+        assert wl == pytest.approx(statics.waterline_arc_length, abs=0.05)
+    else:  # at t = 0.2 s the splash-zone wave's crest (eta = 5 m) is at the hang-off
+        assert 8.0 < wl < statics.waterline_arc_length
     if scene.environment.seabed is None:
         assert td == -1.0
     else:

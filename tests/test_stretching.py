@@ -114,7 +114,7 @@ def oracle_sum(field, p, t, method):
             ze = (zc - eta) / (1 + eta / h)
         else:
             ze = zc
-        if method == "extrapolation" and ze > 0:
+        if method == "vertical" and ze > 0:
             C = 1 / np.tanh(k * h) + k * ze
             S = 1 + k * ze / np.tanh(k * h)
         else:
@@ -127,7 +127,7 @@ def oracle_sum(field, p, t, method):
     return np.array(out_v), np.array(out_a)
 
 
-@pytest.mark.parametrize("method", ["none", "extrapolation", "wheeler"])
+@pytest.mark.parametrize("method", ["none", "vertical", "wheeler"])
 def test_jonswap_sum_matches_numpy_reading(method):
     field = irregular_wave(4.0, 10.0, gamma=3.3, direction=0.2, depth=120.0,
                            n_components=60, seed=3)
@@ -178,6 +178,12 @@ def test_extrapolation_is_c1_at_mean_water_level():
 
 
 def test_unknown_method_is_a_clear_error():
-    with pytest.raises(ValueError, match="unknown stretching 'vertical'; expected one of "
-                                         "none, extrapolation, wheeler"):
-        stretching_code("vertical")
+    with pytest.raises(ValueError, match="unknown stretching 'linear'; expected one of "
+                                         "none, vertical, wheeler"):
+        stretching_code("linear")
+
+
+def test_vertical_is_linear_extrapolation():
+    """Issue 12's "vertical" is linear extrapolation (code 1); DNV's name "extrapolation"
+    is accepted for it."""
+    assert stretching_code("vertical") == stretching_code("extrapolation") == 1

@@ -44,7 +44,7 @@ period = 10.0
 
 
 def test_stretching_codes_follow_the_scene_names():
-    assert STRETCHING_CODES == {"none": 0, "extrapolation": 1, "wheeler": 2}
+    assert STRETCHING_CODES == {"none": 0, "vertical": 1, "wheeler": 2}
 
 
 @pytest.mark.parametrize("name", ["splash_zone_hose", "jlay_500m_tower_top"])
@@ -98,9 +98,9 @@ def test_jlay_tower_top_scene_is_what_its_comments_say():
 
 
 @pytest.mark.parametrize("value, phrase", [
-    ('"vertical"', "ambiguous: DNV-RP-C205's vertical stretching holds the z = 0 kinematics"),
-    ('"wheelr"', "unknown stretching; expected one of none, extrapolation, wheeler; did you "
+    ('"wheelr"', "unknown stretching; expected one of none, vertical, wheeler; did you "
                  "mean 'wheeler'?"),
+    ('"linear"', "unknown stretching; expected one of none, vertical, wheeler"),
     ("3", "expected a string"),
 ])
 def test_bad_stretching(tmp_path, value, phrase):
@@ -119,16 +119,19 @@ def test_stretching_default_and_values(tmp_path):
     path.write_text(BASE, encoding="utf-8")
     assert load_scene(path).waves.stretching == "none"
     assert "stretching" not in scene_to_dict(load_scene(path))["waves"]
-    for name in ("none", "extrapolation", "wheeler"):
+    for name in ("none", "vertical", "wheeler"):
         path.write_text(BASE + f'stretching = "{name}"\n', encoding="utf-8")
         s = load_scene(path)
         assert s.waves.stretching == name
         assert scene_from_dict(scene_to_dict(s), s.path) == s
+    # DNV's name for linear extrapolation is read as the issue's "vertical"
+    path.write_text(BASE + 'stretching = "extrapolation"\n', encoding="utf-8")
+    assert load_scene(path).waves.stretching == "vertical"
 
 
 def test_cli_bad_stretching(tmp_path):
     path = tmp_path / "bad.toml"
-    path.write_text(BASE + 'stretching = "vertical"\n', encoding="utf-8")
+    path.write_text(BASE + 'stretching = "wheelr"\n', encoding="utf-8")
     proc = subprocess.run([sys.executable, "-m", "pipeline_fmu", "statics", str(path)],
                           capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert proc.returncode == 2, proc.stderr

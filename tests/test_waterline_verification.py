@@ -1,11 +1,10 @@
-"""Issue 12's closed-form verifications of lines that cross the water surface.
+"""Issue 12's closed-form verifications of lines that cross the water surface, statics,
+through the compiled assembly (pipeline_fmu.assembly with the band classification of
+pipeline_fmu.waterline) and the two-weight catenary start (pipeline_fmu.start).
 
-The checks that need the wetted-length loads inside the compiled load assembly are written
-out in full here and skipped with the reason below: they run as they stand once
-pipeline_fmu/waterline.py is called from the load assembly (docs/waterline.md). Until
-then today's model gives every body its submerged weight, and each skipped check would
-fail (which is what they are for). The harness itself (scene text, reading the results,
-the closed forms) is exercised now against today's fully submerged model.
+The harness (scene text, reading the results, the closed forms) is also run with
+``[environment] partial_submergence = false``, the fully submerged model of before issue
+12, where the closed forms of that model hold instead.
 """
 from __future__ import annotations
 
@@ -22,7 +21,6 @@ from pipeline_fmu.statics import solve_statics
 
 G = 9.81
 RHO = 1025.0
-NEEDS_LOADS = "needs issue 11's compiled loads; the integration is the next step"
 MODELS = Path(__file__).resolve().parents[1] / "models"
 
 # ---------------------------------------------------------------------- a vertical rod
@@ -30,12 +28,14 @@ ROD_L, ROD_D, ROD_M = 20.0, 0.2, 100.0  # m, m, kg/m
 ROD_B = RHO * G * math.pi * ROD_D**2 / 4  # buoyancy per wetted length [N/m]
 
 
-def rod_scene(tmp_path, z_top: float, bodies: int):
-    """A vertical rod held (pinned) at its top z_top [m], free at its bottom, 20 m long."""
+def rod_scene(tmp_path, z_top: float, bodies: int, partial: bool = True):
+    """A vertical rod held (pinned) at its top z_top [m], free at its bottom, 20 m long
+    (``partial`` False: every body fully submerged wherever it is)."""
     text = f"""[scene]
 name = "rod"
 [environment]
 water_depth = 100.0
+partial_submergence = {str(partial).lower()}
 [[line.sections]]
 length = {ROD_L!r}
 outer_diameter = {ROD_D!r}
@@ -54,7 +54,7 @@ bodies = {bodies}
 [statics]
 start = "straight"
 """
-    path = tmp_path / f"rod_{z_top:.6f}_{bodies}.toml"
+    path = tmp_path / f"rod_{z_top:.6f}_{bodies}_{partial}.toml"
     path.write_text(text, encoding="utf-8")
     return load_scene(path)
 
@@ -67,11 +67,11 @@ def rod_top_force(z_top: float) -> float:
     return ROD_M * G * ROD_L - ROD_B * immersed
 
 
-def test_rod_harness_against_todays_submerged_model(tmp_path):
-    """Today every body carries its submerged weight: the top force is (m g - b) L wherever
-    the rod is. This exercises the harness the skipped checks below use."""
+def test_rod_harness_against_the_fully_submerged_model(tmp_path):
+    """With partial_submergence = false every body carries its submerged weight: the top
+    force is (m g - b) L wherever the rod is (the model before issue 12)."""
     for z_top in (5.0, 12.3):
-        res = solve_statics(rod_scene(tmp_path, z_top, 4))
+        res = solve_statics(rod_scene(tmp_path, z_top, 4, partial=False))
         # to the Newton tolerance: measured 2.4e-12 relative
         assert res.reaction_top[2] == pytest.approx((ROD_M * G - ROD_B) * ROD_L, rel=5e-11)
 
@@ -82,7 +82,6 @@ def surface_arc_length(res) -> float:
     return float(np.interp(0.0, -z, np.asarray(res.arc_length)))
 
 
-@pytest.mark.skip(reason=NEEDS_LOADS)
 def test_rod_top_force_follows_the_immersed_length(tmp_path):
     """A rod moved vertically through the surface: the top force is m g L - b l_wet for
     every body count (the wetted integral is exact, not a discretisation; l_wet from the
@@ -105,7 +104,6 @@ def test_rod_top_force_follows_the_immersed_length(tmp_path):
     assert np.max(np.abs(np.diff(steps))) < 1e-5
 
 
-@pytest.mark.skip(reason=NEEDS_LOADS)
 def test_rod_tension_converges_with_the_number_of_bodies(tmp_path):
     """The axial force along the rod against the closed form T(s) = the weight of the rod
     below s, dry weight less the buoyancy of its immersed part: exact at every node clear
@@ -165,7 +163,6 @@ def test_hose_scene_has_the_two_weights(tmp_path):
     assert sec.submerged_weight(s.environment) == pytest.approx(HOSE_W_SUB, rel=1e-12)
 
 
-@pytest.mark.skip(reason=NEEDS_LOADS)
 def test_floating_hose_statics_matches_the_two_weight_catenary(tmp_path):
     """The static FE hose (EI = 10 N.m^2, nearly a cable) against the independent
     two-weight catenary (itself checked against solve_bvp in test_catenary_two_weights):
@@ -187,7 +184,6 @@ W_RISER_DRY = 7850.0 * math.pi / 4 * (0.2731**2 - 0.2319**2) * G
 W_RISER_SUB = W_RISER_DRY - RHO * G * math.pi * 0.2731**2 / 4
 
 
-@pytest.mark.skip(reason=NEEDS_LOADS)
 def test_riser_hang_off_lifted_5m_statics():
     """The bundled riser with its hang-off at z = 0 and lifted to z = +5 m. The FE top
     tension change is what the prototype integration measured with the same kernels
@@ -211,7 +207,6 @@ def test_riser_hang_off_lifted_5m_statics():
     assert r5.iterations <= 8
 
 
-@pytest.mark.skip(reason=NEEDS_LOADS)
 @pytest.mark.parametrize("name, submerged", [("splash_zone_hose", "scr_1000m"),
                                              ("jlay_500m_tower_top", "jlay_500m")])
 def test_newton_from_the_two_weight_start_converges_in_few_iterations(name, submerged):

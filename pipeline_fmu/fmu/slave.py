@@ -22,7 +22,8 @@ Interface (SI units, global frame, z up; the full list with descriptions is
   ``.ax/ay/az``, ``.fx/fy/fz``, ``.mx/my/mz`` (the force and moment the line below node i
   exerts on the line above it), ``.tension``, ``.bending_moment``; ``top.fx .. top.mz``
   (force and moment of the pipe on the vessel), ``top_tension``, ``top.stroke`` (tensioner
-  scenes), ``touchdown.arc_length`` (-1 without seabed contact), ``max_bending_moment``,
+  scenes), ``touchdown.arc_length`` (-1 without seabed contact), ``waterline.arc_length``
+  (-1 when the line does not cross the water surface), ``max_bending_moment``,
   and the Integers ``solver.newton_iterations``, ``solver.substeps``.
 
 Input hold (MoorDyn's coupling, kept continuous)
@@ -254,6 +255,11 @@ def interface(config: dict) -> list[Var]:
     out("touchdown.arc_length", "m", "Arc length from the top end to the touchdown point "
                                      "(first node in seabed contact); -1 when no node "
                                      "touches the seabed")
+    out("waterline.arc_length", "m", "Arc length from the top end to the first crossing of "
+                                     "the instantaneous water surface going down the line "
+                                     "(the scene's waves, or z = 0 in calm water); -1 when "
+                                     "the line does not cross it (wholly under water, or in "
+                                     "air)")
     out("max_bending_moment", "N.m", "Largest bending moment over all nodes of the line")
     s = config["arc_length"]
     n_last = config["n_bodies"]
@@ -543,6 +549,7 @@ class SlaveCore:
         self.group[np.concatenate(line).astype(int)] = _LINE
         self.group[np.concatenate(kin).astype(int)] = _KIN
         self.group[vr["touchdown.arc_length"]] = _TOUCHDOWN
+        self.group[vr["waterline.arc_length"]] = _TOUCHDOWN
         if not np.array_equal(self.group >= 0, self.kind == _OUTPUT):
             raise RuntimeError("every Real output must belong to one output group")
         self.output_vr = np.flatnonzero(self.kind == _OUTPUT)
@@ -993,6 +1000,7 @@ class SlaveCore:
         if _TOUCHDOWN in groups and not self.fresh[_TOUCHDOWN]:
             td = sim.touchdown  # the Hermite root, as simulate's and the statics'
             v[self.vr["touchdown.arc_length"]] = -1.0 if td is None else float(td)
+            v[self.vr["waterline.arc_length"]] = float(sim.waterline()[0])
             self.fresh[_TOUCHDOWN] = True
 
     def _fill_line(self, top_force, interface_force, tension, bending) -> None:
@@ -1023,6 +1031,8 @@ class SlaveCore:
         self._fill_kinematics(st.positions, zeros, zeros, 0.0)
         td = st.touchdown_arc_length
         self.values[self.vr["touchdown.arc_length"]] = -1.0 if td is None else float(td)
+        wl = st.waterline_arc_length
+        self.values[self.vr["waterline.arc_length"]] = -1.0 if wl is None else float(wl)
         self.fresh = [True, True, True]
 
     # -- FMU state ----------------------------------------------------------------------

@@ -40,6 +40,14 @@ class StaticResult:
     increment_positions: list[np.ndarray] = field(default_factory=list)
     cutbacks: int = 0  # load-increment halvings Newton needed
     note: str = ""
+    # the water surface (calm water, z = 0; pipeline_fmu.waterline): the first crossing
+    # going down from the top, None if the line does not cross (then position, tension and
+    # bending there are None too), and the wetted (unstretched) length [m]
+    waterline_arc_length: float | None = None  # m from the top
+    waterline_position: np.ndarray | None = None  # (3,) m
+    waterline_tension: float | None = None  # N, effective
+    waterline_bending_moment: float | None = None  # N.m
+    wetted_length: float | None = None  # m
 
     @property
     def iterations(self) -> int:
