@@ -554,8 +554,11 @@ def assemble(la, ends, tg, r, R, vel, acc, t, mode, coef, w_sub, T, ws) -> None:
                         s.aw[i] = 0.0
                 # with the waterline on, a body below the band is wholly wet (also under a
                 # crest, above z = 0); without it, the midpoint switch of the old model
+                # under a crest the current above z = 0 is the surface value (the
+                # profile starts at z = 0), as in the band (waterline.band_body_loads)
                 wet = 1.0 if wl_on else wetted_fraction(ri[2], rj[2])
-                hydro_body(d, vi, vj, s.uw, s.aw, zmid, wet, L,
+                zc = min(zmid, 0.0) if wl_on else zmid
+                hydro_body(d, vi, vj, s.uw, s.aw, zc, wet, L,
                            la.D[k], la.cdn[k], la.cdt[k], la.ca[k], rho, la.cur_depths,
                            la.cur_vel, cur_scale, drag_on, tangent, s.loads, Q, K, C)
                 M0k = la.M0[k]

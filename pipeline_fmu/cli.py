@@ -186,7 +186,8 @@ def _simulate(args: argparse.Namespace) -> int:
     if args.out:
         save_result(res, args.out, scene)
     if args.plot:
-        plot_simulation(res, args.plot, load_case=load_case)
+        plot_simulation(res, args.plot, load_case=load_case,
+                        waves=scene.wave_field() if scene.waves is not None else None)
     if args.range_graphs:
         from .plotting import plot_range_graphs
         plot_range_graphs(scene, res, args.range_graphs, args.t_from,

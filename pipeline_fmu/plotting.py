@@ -40,6 +40,10 @@ def plot_statics(result: StaticResult, path: str | Path, seabed_z: float | None 
     if seabed_z is not None and np.isfinite(seabed_z):
         ax.axhline(seabed_z, color="saddlebrown", lw=1, label="seabed")
     ax.axhline(0.0, color="tab:blue", lw=0.6, ls=":", label="mean water level")
+    if result.waterline_position is not None:
+        xw = np.interp(result.waterline_arc_length, result.arc_length, x)
+        ax.plot(xw, result.waterline_position[2], "D", ms=4, color="tab:blue",
+                label=f"waterline (s = {result.waterline_arc_length:.2f} m)")
     if result.touchdown_arc_length is not None:
         k = int(np.argmin(np.abs(result.arc_length - result.touchdown_arc_length)))
         ax.plot(x[k], p[k, 2], "v", color="tab:red", label="touchdown")
@@ -63,10 +67,12 @@ def plot_statics(result: StaticResult, path: str | Path, seabed_z: float | None 
 
 
 def plot_simulation(result, path: str | Path, snapshots: int = 12,
-                    load_case: str | None = None) -> None:
+                    load_case: str | None = None, waves=None) -> None:
     """Top tension history, tension and bending-moment envelopes, configuration snapshots
-    (colour = time, with its colourbar) and the top motion with the touchdown point.
-    ``load_case`` (e.g. the motion file and the waves) goes in the title."""
+    (colour = time, with its colourbar) with the instantaneous water surface of each
+    (dashed, the same colour; ``waves`` a :class:`pipeline_fmu.waves.WaveField`, None =
+    calm water, z = 0) and the waterline crossings, and the top motion with the touchdown
+    point. ``load_case`` (e.g. the motion file and the waves) goes in the title."""
     fig, axes = plt.subplots(2, 3, figsize=(18, 8))
     ax = axes[0, 0]
     ax.plot(result.time, result.top_tension / 1e3, lw=1)
@@ -94,9 +100,25 @@ def plot_simulation(result, path: str | Path, snapshots: int = 12,
     e = span / np.linalg.norm(span) if np.linalg.norm(span) > 1e-9 else np.array([1.0, 0.0])
     cmap = plt.cm.viridis
     norm = plt.Normalize(result.time[0], result.time[-1])
+    xs = (p0[:, :2] - p0[0, :2]) @ e
+    lo, hi = float(np.min(xs)), float(np.max(xs))
+    pad = 0.05 * (hi - lo + 1.0)
+    grid = np.linspace(lo - pad, hi + pad, 400)
+    wl = getattr(result, "waterline_arc_length", None)
     for i in idx:
         p = result.position[i]
-        ax.plot((p[:, :2] - p0[0, :2]) @ e, p[:, 2], lw=0.8, color=cmap(norm(result.time[i])))
+        col = cmap(norm(result.time[i]))
+        xi = (p[:, :2] - p0[0, :2]) @ e
+        ax.plot(xi, p[:, 2], lw=0.8, color=col)
+        if waves is not None and waves.n_components > 0:
+            pts = p0[0, :2][None, :] + grid[:, None] * e[None, :]
+            eta = waves.elevation(pts, float(result.time[i]))
+            ax.plot(grid, eta, lw=0.6, ls="--", color=col)
+        if wl is not None and wl[i] >= 0.0:
+            xw = (result.waterline_position[i, :2] - p0[0, :2]) @ e
+            ax.plot(xw, result.waterline_position[i, 2], "D", ms=3, color=col)
+    if waves is None or waves.n_components == 0:
+        ax.axhline(0.0, color="tab:blue", lw=0.6, ls="--")
     fig.colorbar(plt.cm.ScalarMappable(cmap=cmap, norm=norm), ax=ax, label="time [s]")
     ax.set_xlabel("horizontal distance from top [m]")
     ax.set_ylabel("z [m]")

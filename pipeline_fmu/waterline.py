@@ -571,7 +571,8 @@ def band_body_loads(static: bool, band: int, d: np.ndarray, ri: np.ndarray, vi: 
     weights of :func:`wetted_hermite_weights` at the node heights hi, hj with gradients
     gi, gj; :func:`spread_wetted_load`, with the waterline's own stiffness): the buoyancy
     buoy [N/m] along +z; in statics (``static``) the steady current's drag at the wetted
-    centroid r_c (times ``scale``, like the weights); in dynamics Morison drag on the
+    centroid r_c (times ``scale``, like the weights; above z = 0 the current of z = 0,
+    where the profile starts); in dynamics Morison drag on the
     relative velocity u_w + U - v(s_c) at r_c (v(s_c) the structure's velocity there,
     damping by :func:`spread_wetted_damping`) and the Froude-Krylov plus hydrodynamic-mass
     inertia (1 + Ca) rho A a_w,n, with the wave kinematics at r_c stretched by ``method``
@@ -602,7 +603,7 @@ def band_body_loads(static: bool, band: int, d: np.ndarray, ri: np.ndarray, vi: 
     U = wl.U
     if static:
         if cur_depths.shape[0] > 0 and rho > 0.0:
-            current_at(rc[2], cur_depths, cur_vel, 1.0, U)
+            current_at(min(rc[2], 0.0), cur_depths, cur_vel, 1.0, U)
             if U[0] * U[0] + U[1] * U[1] + U[2] * U[2] > 0.0:
                 morison_drag_to(d, U, cn, ct, wl.Qd, Jd, Jv, tangent)
                 for a in range(3):
@@ -628,7 +629,7 @@ def band_body_loads(static: bool, band: int, d: np.ndarray, ri: np.ndarray, vi: 
     for a in range(3):
         vrel[a] = uw[a] - ((1.0 - s_c) * vi[a] + s_c * vj[a])
     if cur_depths.shape[0] > 0:
-        current_at(rc[2], cur_depths, cur_vel, cur_scale, U)
+        current_at(min(rc[2], 0.0), cur_depths, cur_vel, cur_scale, U)
         for a in range(3):
             vrel[a] += U[a]
     if rho > 0.0 and drag_on and vrel[0] ** 2 + vrel[1] ** 2 + vrel[2] ** 2 > 0.0:

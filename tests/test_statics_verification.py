@@ -26,6 +26,7 @@ from pipeline_fmu.line import build_line
 from pipeline_fmu.loads import seabed_contact
 from pipeline_fmu.scene import scene_from_dict
 from pipeline_fmu.statics import StaticsConvergenceError
+from pipeline_fmu.waterline import quadrature_scratch, wetted_quadrature
 from reference.elastica import cantilever_tip_load_elliptic, paper_example, solve_elastica
 
 MODELS = Path(__file__).resolve().parents[1] / "models"
@@ -315,14 +316,29 @@ def seabed_force(name: str, positions: np.ndarray) -> float:
     return float(np.sum(Q[:, 2]) + np.sum(Q[:, 8]))
 
 
-def total_weight(name: str) -> float:
+def total_weight(name: str, positions: np.ndarray) -> float:
+    """The line's weight less its buoyancy at the solved positions: the dry weight of every
+    body less the buoyancy of its wetted fraction (both scenes hang off at z = 0, so the
+    top body is partly in the band of the section wet proportion; the package's own
+    wetted integral, pipeline_fmu.waterline.wetted_quadrature, checked against quad in
+    test_waterline: as with the seabed, this checks the bookkeeping)."""
     sc = scene(name)
-    return float(sum(s.submerged_weight(sc.environment) * s.length for s in sc.sections))
+    model = build_line(sc, bodies=positions.shape[0] - 1)
+    w_dry = model.mass * sc.environment.gravity
+    buoy = w_dry - model.w_sub
+    qs, qw, qv = quadrature_scratch()
+    z = positions[:, 2]
+    total = 0.0
+    for k in range(model.n_bodies):
+        n = wetted_quadrature(float(z[k]), float(z[k + 1]), 0.5 * float(model.diameter[k]),
+                              qs, qw, qv)
+        total += model.L[k] * (w_dry[k] - buoy[k] * float(np.sum(qw[:n])))
+    return float(total)
 
 
 def test_lazy_wave_solves_and_balances():
     res = solve_cached("lazy_wave", "catenary", 10)
-    W = total_weight("lazy_wave")
+    W = total_weight("lazy_wave", res.positions)
     Fs = seabed_force("lazy_wave", res.positions)
     Rt, Rb = res.reaction_top, res.reaction_bottom
     vert = Rt[2] + Rb[2] + Fs - W
@@ -346,7 +362,7 @@ def test_lazy_wave_solves_and_balances():
 
 def test_riser_global_equilibrium():
     res = riser_solution(1.0)
-    W = total_weight("scr_1000m")
+    W = total_weight("scr_1000m", res.positions)
     Fs = seabed_force("scr_1000m", res.positions)
     Rt, Rb = res.reaction_top, res.reaction_bottom
     horiz = Rt[0] + Rb[0]

@@ -217,14 +217,24 @@ time_step = 0.1
 """
 
 
+def lift_shape(t: np.ndarray, T: float):
+    """The quintic smoothstep f = s^3 (10 - 15 s + 6 s^2), s = t / T, and its first two
+    time derivatives: a lift from rest to rest with zero acceleration at both ends."""
+    s = t / T
+    f = s**3 * (10.0 - 15.0 * s + 6.0 * s**2)
+    df = 30.0 * s**2 * (1.0 - s) ** 2 / T
+    ddf = 60.0 * s * (1.0 - s) * (1.0 - 2.0 * s) / T**2
+    return f, df, ddf
+
+
 def lift_motion(z0: float, lift: float, T: float, dt: float = 0.05) -> TopMotion:
-    """z(t) = z0 + lift (1 - cos(pi t / T)) / 2 on [0, T], held after: a smooth lift."""
+    """z(t) = z0 + lift f(t / T) on [0, T] (:func:`lift_shape`)."""
     t = np.arange(0.0, T + 1e-9, dt)
-    w = math.pi / T
+    f, df, _ = lift_shape(t, T)
     pos = np.zeros((t.size, 3))
     vel = np.zeros((t.size, 3))
-    pos[:, 2] = z0 + 0.5 * lift * (1.0 - np.cos(w * t))
-    vel[:, 2] = 0.5 * lift * w * np.sin(w * t)
+    pos[:, 2] = z0 + lift * f
+    vel[:, 2] = lift * df
     zeros = np.zeros((t.size, 3))
     return TopMotion(time=t, position=pos, attitude=zeros, velocity=vel,
                      angular_velocity=zeros, source="lift_motion")
@@ -232,12 +242,13 @@ def lift_motion(z0: float, lift: float, T: float, dt: float = 0.05) -> TopMotion
 
 @pytest.mark.parametrize("bodies", [5, 10, 20])
 def test_rod_lifted_through_the_surface_follows_the_immersed_length(tmp_path, bodies):
-    """A vertical rod lifted slowly (0.08 m/s at most) from 4 m to 14 m above the water:
+    """A vertical rod lifted slowly (0.094 m/s at most) from 4 m to 14 m above the water:
     quasi-static, so the top force is the closed form m g L - b l_wet + m L a_z (a_z the
-    rod's acceleration, 1.2e-3 m/s^2 at most) at every step, for every body count, and
+    rod's acceleration, 1.4e-3 m/s^2 at most) at every step, for every body count, and
     has no jump when a node crosses the surface (the immersed length and the force are
-    smooth; a 2 m or 4 m or 1 m node spacing crosses 5, 2.5 or 10 nodes). The tangential
-    drag of the axial motion is 0.06 N at most."""
+    smooth; a 4 m, 2 m or 1 m node spacing crosses 2.5, 5 or 10 nodes). The closed form
+    includes the tangential drag of the axial motion on the wetted length,
+    0.5 rho Cdt pi D v^2 l_wet (MoorDyn's convention, 0.36 N at most)."""
     path = tmp_path / f"rod_{bodies}.toml"
     path.write_text(rod_scene_text(4.0, bodies), encoding="utf-8")
     sc = load_scene(path)
@@ -246,22 +257,27 @@ def test_rod_lifted_through_the_surface_follows_the_immersed_length(tmp_path, bo
     res = simulate(sc, motion, T, bodies=bodies)
     t = res.time
     z_top = res.position[:, 0, 2]
-    w = math.pi / T
-    a_z = 0.5 * 10.0 * w * w * np.cos(w * t)
+    a_z = 10.0 * lift_shape(t, T)[2]
     # the immersed length on the solved rod: z of the bottom end is where the rod ends
     z_bot = res.position[:, -1, 2]
     stretch = (z_top - z_bot) / ROD_L  # the rod's stretch (1 + T/EA), ~1 + 2e-5
     l_wet = np.clip(-z_bot / stretch, 0.0, ROD_L)
-    exact = ROD_M * G * ROD_L - ROD_B * l_wet + ROD_M * ROD_L * a_z
+    v_z = 10.0 * lift_shape(t, T)[1]
+    ct = 0.5 * RHO * 0.008 * math.pi * ROD_D
+    exact = (ROD_M * G * ROD_L - ROD_B * l_wet + ROD_M * ROD_L * a_z
+             + ct * v_z * np.abs(v_z) * l_wet * stretch)
     err = res.top_force[:, 2] - (-exact)
     assert np.all(np.diff(z_top) >= -1e-12)
     print(f"\nrod {bodies} bodies: top force error max {np.max(np.abs(err)):.3e} N "
           f"(buoyancy change {ROD_B * 10:.1f} N); wetted length {res.wetted_length[0]:.4f}"
           f" -> {res.wetted_length[-1]:.4f} m")
-    # measured: 1.1e-2 N at 5 bodies, 1.1e-2 N at 10, 1.1e-2 N at 20 (of 3.2 kN change)
+    # measured: 2.2e-2 N at 5 bodies, 2.3e-2 N at 10, 2.3e-2 N at 20 (of a 3.2 kN change;
+    # the dynamic Newton's tolerance, 1e-6 of the line's weight, is 0.02 N): at every step,
+    # also where a node crosses the surface
     assert np.max(np.abs(err)) < 0.15
-    # no jump: the error moves smoothly from step to step
-    assert np.max(np.abs(np.diff(err))) < 0.02
+    # no jump: from step to step the error moves by Newton's noise (measured 0.029-0.032 N)
+    # against a force change of up to 3 N per step (b dz, dz = 9.4 mm)
+    assert np.max(np.abs(np.diff(err))) < 0.3
     assert res.wetted_length[0] == pytest.approx(16.0, abs=1e-3)
     assert res.wetted_length[-1] == pytest.approx(6.0, abs=1e-3)
     np.testing.assert_allclose(res.waterline_arc_length, ROD_L - l_wet, atol=1e-3)
@@ -290,3 +306,21 @@ def test_new_scenes_simulate_with_the_waterline_outputs(name):
     assert np.all(np.abs(res.top_tension - res.waterline_tension - w_dry * dz)
                   < 0.05 * res.top_tension)
     assert st.waterline_arc_length is not None and st.wetted_length is not None
+
+
+@pytest.mark.parametrize("name", ["splash_zone_hose", "jlay_500m_tower_top"])
+def test_new_scenes_go_through_the_tuner(name, tmp_path):
+    """The tuner (statics only, a short ladder) on the new scenes, like any other scene."""
+    import subprocess
+    import sys
+
+    out = tmp_path / f"{name}_tuned.toml"
+    proc = subprocess.run([sys.executable, "-m", "pipeline_fmu", "tune",
+                           str(MODELS / f"{name}.toml"), "--tolerance", "1%", "--max-bodies",
+                           "200", "--ladder", "25,50,100,200", "--grading", "uniform",
+                           "--planar", "auto", "-o", str(out)], capture_output=True,
+                          text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    chosen = [ln for ln in proc.stdout.splitlines() if ln.startswith("chosen: ")]
+    assert len(chosen) == 1, proc.stdout
+    assert load_scene(out).discretisation.bodies == int(chosen[0].split()[1])
