@@ -174,7 +174,8 @@ def _cpu_median_ms(f, repeats: int) -> float:
 def riccati_breakdown(scene, n: int, repeats: int):
     """Where the Riccati solve spends its time at n bodies."""
     from pipeline_fmu.tmm.common import backward_error, reactions
-    from pipeline_fmu.tmm.riccati import finish, interface_forces, riccati_kernel
+    from pipeline_fmu.tmm.riccati import interface_forces, riccati_kernel
+    from pipeline_fmu.tmm.solution import ChainSolution
 
     s = newton_start_system(scene, n)
     args = (s.Kb, s.rb, s.Sn, s.sn, s.E0, s.fix0, s.val0, s.EN, s.fixN, s.valN)
@@ -185,7 +186,7 @@ def riccati_breakdown(scene, n: int, repeats: int):
 
     parts = {
         "riccati_kernel (forward sweep + back substitution)": med(lambda: riccati_kernel(*args)),
-        "finish (ChainSolution; F/reactions/backward error on demand)": med(lambda: finish(s, x)),
+        "ChainSolution (F/reactions/backward error on demand)": med(lambda: ChainSolution(s, x)),
         "  backward_error (node_equations pass 1)": med(lambda: backward_error(s, x)),
         "  reactions (node_equations pass 2)": med(lambda: reactions(s, x)),
         "  interface_forces": med(lambda: interface_forces(s.Kb, s.rb, x)),
@@ -200,7 +201,7 @@ def banded_breakdown(scene, n: int, repeats: int):
     import scipy.linalg
 
     from pipeline_fmu.tmm.banded import BW, assemble_dense_blocks, to_banded
-    from pipeline_fmu.tmm.riccati import finish
+    from pipeline_fmu.tmm.solution import ChainSolution
 
     s = newton_start_system(scene, n)
     Dg, Lo, Up, b = assemble_dense_blocks(s)
@@ -215,7 +216,7 @@ def banded_breakdown(scene, n: int, repeats: int):
         "to_banded (Python loop over blocks)": med(lambda: to_banded(Dg, Lo, Up)),
         "scipy.linalg.solve_banded (LAPACK gbsv)": med(
             lambda: scipy.linalg.solve_banded((BW, BW), ab, b.ravel(), check_finite=False)),
-        "finish": med(lambda: finish(s, x)),
+        "ChainSolution": med(lambda: ChainSolution(s, x)),
     }
 
 

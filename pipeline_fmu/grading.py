@@ -85,15 +85,23 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.optimize import brentq
 
 from .catenary import solve_catenary
-from .scene import DEFAULT_BODIES, Scene, SceneError, _distribute
+from .errors import SceneError
 
-__all__ = ["GRADING_WEIGHT", "CurvatureEstimate", "Grading", "curvature_estimate",
-           "grade", "section_body_lengths"]
+if TYPE_CHECKING:
+    from .scene import Scene
+
+#: Bodies of a scene that gives neither ``bodies`` nor ``max_body_length``.
+DEFAULT_BODIES = 100
+
+__all__ = ["DEFAULT_BODIES", "GRADING_WEIGHT", "CurvatureEstimate", "Grading", "body_counts",
+           "body_counts_uniform", "ceil_count", "curvature_estimate", "distribute", "grade",
+           "node_count", "resolve_node", "section_body_lengths"]
 
 GRADING_WEIGHT = 1.0  # share of the bodies placed by the curvature error, over the uniform share [-]
 _CELLS_MIN = 2000  # monitor cells per section, at least ...
@@ -291,7 +299,7 @@ def _cap_counts(total: int, weights: list[float], caps: list[int]) -> list[int]:
     while True:
         free = [i for i in range(len(weights)) if i not in fixed]
         rest = total - sum(fixed.values())
-        sub = _distribute(rest, [weights[i] for i in free]) if rest >= len(free) \
+        sub = distribute(rest, [weights[i] for i in free]) if rest >= len(free) \
             else [1] * len(free)
         over = [i for i, n in zip(free, sub) if n > caps[i]]
         if not over:
@@ -309,7 +317,6 @@ def _uniform(scene: Scene, counts: list[int], note: str) -> Grading:
 
 @lru_cache(maxsize=64)
 def _grade(scene: Scene) -> Grading:
-    from .scene import _ceil_count, body_counts_uniform
 
     disc = scene.discretisation
     file = scene.path
@@ -347,7 +354,7 @@ def _grade(scene: Scene) -> Grading:
         counts = [max(1, math.ceil(F / h - 1e-9)) for F, h in zip(integrals, h_max_sec)]
         for i, (n, cap, lsec) in enumerate(zip(counts, caps, lengths)):
             if n > cap:
-                if _ceil_count(lsec, h_max_sec[i]) > cap:
+                if ceil_count(lsec, h_max_sec[i]) > cap:
                     raise SceneError(file, "discretisation.min_body_length", h_min,
                                      f"section {i} ({lsec:.6g} m) cannot be cut into bodies "
                                      f"between {h_min!r} m and {h_max_sec[i]!r} m long")
@@ -361,7 +368,7 @@ def _grade(scene: Scene) -> Grading:
         counts = _cap_counts(total, integrals, caps)
         for i, lsec in enumerate(lengths):  # a section's own max_body_length raises its count
             if math.isfinite(h_max_sec[i]):
-                counts[i] = max(counts[i], _ceil_count(lsec, h_max_sec[i]))
+                counts[i] = max(counts[i], ceil_count(lsec, h_max_sec[i]))
                 if counts[i] > caps[i]:
                     raise SceneError(file, f"line.sections[{i}].max_body_length",
                                      h_max_sec[i], f"cannot be met with bodies of at least "
@@ -379,7 +386,6 @@ def grade(scene: Scene) -> Grading:
     section for ``grading = "uniform"``. Raises :class:`SceneError` for a discretisation
     that cannot be met."""
     if scene.discretisation.grading != "curvature":
-        from .scene import body_counts_uniform
 
         return _uniform(scene, body_counts_uniform(scene), "")
     g = _grade(scene)
@@ -389,3 +395,70 @@ def grade(scene: Scene) -> Grading:
 def section_body_lengths(scene: Scene) -> list[np.ndarray]:
     """Body lengths [m] of each section, top section first (see :func:`grade`)."""
     return list(grade(scene).lengths)
+
+
+# Body counts: uniform per section, or graded by the curvature monitor above
+
+def ceil_count(length: float, max_length: float) -> int:
+    """Smallest n >= 1 with length / n <= max_length (forgiving float noise of 1e-9)."""
+    return max(1, math.ceil(length / max_length - 1e-9))
+
+
+def distribute(total: int, lengths: list[float]) -> list[int]:
+    """``total`` bodies over sections proportional to length: at least one each, largest
+    remainder, summing exactly to ``total`` (requires total >= len(lengths))."""
+    quota = [total * length / sum(lengths) for length in lengths]
+    counts = [max(1, math.floor(q)) for q in quota]
+    while sum(counts) < total:  # give to the largest remainder (first on ties)
+        i = max(range(len(counts)), key=lambda k: (quota[k] - counts[k], -k))
+        counts[i] += 1
+    while sum(counts) > total:  # only possible after raising zeros to one
+        i = min((k for k in range(len(counts)) if counts[k] > 1),
+                key=lambda k: (quota[k] - counts[k], k))
+        counts[i] -= 1
+    return counts
+
+
+def body_counts(scene: Scene) -> list[int]:
+    """Number of bodies in each section, top section first.
+
+    ``grading = "uniform"``: see :func:`body_counts_uniform`. ``grading = "curvature"``: the
+    counts of the graded bodies (:func:`pipeline_fmu.grading.grade`): the same ``bodies``
+    total (or ``max_body_length`` bound), distributed by the curvature monitor instead of
+    by length. Raises :class:`SceneError` for a discretisation that cannot be met.
+    """
+    if scene.discretisation.grading == "curvature":
+        return grade(scene).counts
+    return body_counts_uniform(scene)
+
+
+def body_counts_uniform(scene: Scene) -> list[int]:
+    """Number of equal bodies in each section, top section first.
+
+    ``discretisation.bodies``: distributed over sections proportional to length (at least
+    one each, largest remainder, sum = bodies), then each count is raised so the section's
+    body length is <= its own ``max_body_length`` (if given). ``discretisation.max_body_length``:
+    ceil(length / min(that, section max_body_length)) per section. Neither given: 100 bodies.
+    """
+    disc = scene.discretisation
+    lengths = [s.length for s in scene.sections]
+    if disc.max_body_length is not None:
+        return [ceil_count(s.length, min(disc.max_body_length, s.max_body_length or math.inf))
+                for s in scene.sections]
+    total = disc.bodies if disc.bodies is not None else DEFAULT_BODIES
+    counts = distribute(total, lengths)
+    return [n if s.max_body_length is None else max(n, ceil_count(s.length, s.max_body_length))
+            for n, s in zip(counts, scene.sections)]
+
+
+def node_count(scene: Scene) -> int:
+    """Number of nodes N + 1 (node 0 = top end, node N = bottom end)."""
+    return sum(body_counts(scene)) + 1
+
+
+def resolve_node(scene: Scene, node: int) -> int:
+    """A point-load node index (negative counts from the bottom, -1 = node N) as 0..N."""
+    n_nodes = node_count(scene)
+    if not -n_nodes <= node < n_nodes:
+        raise IndexError(f"node {node} out of range for {n_nodes} nodes")
+    return node % n_nodes

@@ -17,6 +17,7 @@ quantity an engineer reads off the run.
 """
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -65,12 +66,19 @@ def key_outputs(result, t_from: float = 0.0) -> KeyOutputs:
                                    result.touchdown, t_from)
 
 
-def relative_errors(value: KeyOutputs, reference: KeyOutputs) -> dict[str, float]:
-    """Error of each key output in % of the reference value (nan where the reference is
-    nan or zero, e.g. no touchdown)."""
+def relative_errors(value: KeyOutputs | Mapping[str, float],
+                    reference: KeyOutputs | Mapping[str, float],
+                    keys: Sequence[str] = KEYS) -> dict[str, float]:
+    """Error of each of ``keys`` in % of the reference value, |value - reference| /
+    |reference| (nan where the reference is nan or zero, e.g. no touchdown; inf where the
+    run lost what the reference has). ``value`` and ``reference`` are :class:`KeyOutputs`
+    or mappings of key -> value (the tuner adds static outputs to the dynamic ones)."""
+    def get(outputs, k):
+        return outputs[k] if isinstance(outputs, Mapping) else getattr(outputs, k)
+
     out = {}
-    for k in KEYS:
-        v, r = getattr(value, k), getattr(reference, k)
+    for k in keys:
+        v, r = get(value, k), get(reference, k)
         if not (np.isfinite(r) and r != 0.0):
             out[k] = float("nan")  # nothing to compare with
         elif not np.isfinite(v):

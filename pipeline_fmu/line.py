@@ -14,6 +14,7 @@ import numpy as np
 
 from .ends import EndCondition, end_condition
 from .grading import grade
+from .plane import plane_normal
 from .scene import Scene
 
 
@@ -70,22 +71,6 @@ class LineModel:
             return np.zeros(0), np.zeros((0, 3))
         return (np.asarray(env.current_depths, float),
                 np.ascontiguousarray(np.asarray(env.current_velocities, float)))
-
-
-def plane_normal(scene: Scene) -> np.ndarray:
-    """Normal of the vertical plane through the two ends (y when they are vertically
-    aligned); node frames take it as their second axis so that planar scenes stay planar."""
-    chord = np.asarray(scene.bottom.position, float) - np.asarray(scene.top.position, float)
-    h = np.array([chord[0], chord[1], 0.0])
-    if np.linalg.norm(h) < 1e-9:
-        for end in (scene.top, scene.bottom):
-            if end.axis is not None and np.hypot(end.axis[0], end.axis[1]) > 1e-9:
-                h = np.array([end.axis[0], end.axis[1], 0.0])
-                break
-        else:
-            return np.array([0.0, 1.0, 0.0])
-    n = np.cross(np.array([0.0, 0.0, 1.0]), h)
-    return n / np.linalg.norm(n)
 
 
 def build_line(scene: Scene, bodies: int | None = None) -> LineModel:

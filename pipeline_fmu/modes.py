@@ -104,7 +104,7 @@ def mode_labels(result: ModesResult, scene: Scene) -> list[str]:
     of the squared translation out of the plane), "out-of-plane" (more than 95 %),
     "mixed" otherwise, and "torsional" when the node rotations move the pipe surface
     (rotation x D/2) more than the translations do."""
-    from .line import plane_normal
+    from .plane import plane_normal
     from .plane import scene_plane
 
     n = scene_plane(scene)

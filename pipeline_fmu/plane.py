@@ -2,7 +2,7 @@
 plane, and should a solve use 3 degrees of freedom per node instead of 6?
 
 A scene is planar when everything that loads or moves the line lies in the vertical plane
-through its two ends (normal ``n``, :func:`pipeline_fmu.line.plane_normal`, which the node
+through its two ends (normal ``n``, :func:`plane_normal`, which the node
 frames already take as their second axis): both ends' axes, the tensioner axis, the
 point loads (forces in the plane, moments along ``n``), the current velocities, the wave
 direction (or no waves). Gravity (-z) and the horizontal seabed are in every vertical plane.
@@ -17,13 +17,34 @@ simulation when the motion is), "on" (required: a non-planar scene is a SceneErr
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
-from .scene import Scene, SceneError
+from .errors import SceneError
+
+if TYPE_CHECKING:
+    from .scene import Scene
 
 #: Relative tolerance of the planarity checks (unit vectors, velocities, loads, poses).
 PLANE_TOLERANCE = 1e-9
 PLANAR_SOLVER_BASES = ("riccati",)  # linear solvers the planar reduction replaces
+
+
+def plane_normal(scene: Scene) -> np.ndarray:
+    """Normal of the vertical plane through the two ends (y when they are vertically
+    aligned); node frames take it as their second axis so that planar scenes stay planar."""
+    chord = np.asarray(scene.bottom.position, float) - np.asarray(scene.top.position, float)
+    h = np.array([chord[0], chord[1], 0.0])
+    if np.linalg.norm(h) < 1e-9:
+        for end in (scene.top, scene.bottom):
+            if end.axis is not None and np.hypot(end.axis[0], end.axis[1]) > 1e-9:
+                h = np.array([end.axis[0], end.axis[1], 0.0])
+                break
+        else:
+            return np.array([0.0, 1.0, 0.0])
+    n = np.cross(np.array([0.0, 0.0, 1.0]), h)
+    return n / np.linalg.norm(n)
 
 
 def _off_plane(v, n: np.ndarray) -> float:
@@ -43,8 +64,6 @@ def _off_normal(v, n: np.ndarray) -> float:
 def scene_plane_reason(scene: Scene, tol: float = PLANE_TOLERANCE
                        ) -> tuple[np.ndarray | None, str]:
     """(normal (3,), "") if ``scene`` is planar, else (None, why not)."""
-    from .line import plane_normal
-
     n = plane_normal(scene)
     for which, end in (("top", scene.top), ("bottom", scene.bottom)):
         if end.axis is not None and _off_plane(end.axis, n) > tol:

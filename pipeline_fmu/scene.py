@@ -25,7 +25,10 @@ import numpy as np
 from .limits import (MAX_HALVINGS, MAX_INCREMENTS, MAX_ITERATIONS, MAX_SCENE_BYTES,
                      MAX_WAVE_COMPONENTS, InputFileError, PlausibilityWarning,
                      body_count_problem, read_regular_file)
+from .errors import MISSING, SceneError, did_you_mean, short_repr, type_name
+from .grading import DEFAULT_BODIES, body_counts, body_counts_uniform, node_count, resolve_node
 from .linetype import BuoyancyModules, Layer, PipeSpec, section_properties
+from .plane import scene_plane_reason
 from .results import atomic_write_text
 
 if TYPE_CHECKING:
@@ -35,32 +38,6 @@ END_TYPES = ("clamped", "pinned", "flexjoint", "tensioner", "free")
 STARTS = ("catenary", "straight")
 WAVE_TYPES = ("regular", "jonswap")
 INTEGRATORS = ("generalized-alpha", "explicit")
-
-
-MAX_SHOWN = 120  # characters of a bad value shown in a message
-
-
-def short_repr(value: object) -> str:
-    """``repr(value)``, cut to :data:`MAX_SHOWN` characters (a message names the value, it
-    does not echo a megabyte of it); control characters come out escaped, as repr does."""
-    try:
-        text = repr(value)
-    except RecursionError:  # a structure nested deeper than repr can walk
-        text = f"<{type(value).__name__} nested too deeply to show>"
-    if len(text) > MAX_SHOWN:
-        text = text[:MAX_SHOWN - 20] + f"... ({len(text)} characters)"
-    return text
-
-
-class SceneError(ValueError):
-    """A scene file is wrong. ``str(err)`` is the full user-facing message."""
-
-    def __init__(self, file: str | Path | None, key: str, value: object, expected: str):
-        self.file = str(file) if file is not None else "<scene>"
-        self.key = key
-        self.value = value
-        self.expected = expected
-        super().__init__(f"{self.file}: {key} = {short_repr(value)}: {expected}")
 
 
 @dataclass(frozen=True)
@@ -272,7 +249,6 @@ MEDIA = ("water", "air")
 AXIS_REQUIRED = ("clamped", "flexjoint", "tensioner")
 REACH_STRETCH = 0.01  # ends may be at most 1 % further apart than the unstretched length
 SEABED_TOLERANCE = 1e-9  # m, an end may sit this far below the seabed plane
-DEFAULT_BODIES = 100
 DEFAULT_POISSON = 0.3
 
 SECTION_COMMON_KEYS = ("name", "length", "outer_diameter", "drag_normal", "drag_tangential",
@@ -316,39 +292,6 @@ _RULES = {
 }
 
 
-class _Missing:
-    """Sentinel for 'key not given' (shown as <missing> in error messages)."""
-
-    def __repr__(self) -> str:
-        return "<missing>"
-
-
-MISSING: Any = _Missing()
-
-
-def _type_name(value: object) -> str:
-    if isinstance(value, bool):
-        return "a boolean"
-    if isinstance(value, numbers.Integral):
-        return "an integer"
-    if isinstance(value, numbers.Real):
-        return "a float"
-    if isinstance(value, str):
-        return "a string"
-    if isinstance(value, dict):
-        return "a table"
-    if isinstance(value, (list, tuple)):
-        return "an array"
-    return type(value).__name__
-
-
-def _did_you_mean(word: str, options: tuple[str, ...] | list[str]) -> str:
-    close = difflib.get_close_matches(word, list(options), n=1)
-    if close:
-        return f"; did you mean {close[0]!r}?"
-    return f"; allowed: {', '.join(options)}"
-
-
 def _is_number(value: object) -> bool:
     return isinstance(value, numbers.Real) and not isinstance(value, bool)
 
@@ -384,7 +327,7 @@ class _Table:
         allowed = ALLOWED_KEYS[schema]
         for name in self.data:
             if name not in allowed:
-                self.fail(name, self.data[name], "unknown key" + _did_you_mean(name, allowed))
+                self.fail(name, self.data[name], "unknown key" + did_you_mean(name, allowed))
 
     # -- typed readers ------------------------------------------------------------------
     def number(self, name: str, default: object = MISSING, rule: str | None = None,
@@ -399,7 +342,7 @@ class _Table:
         """An integer key; ``maximum`` = (largest allowed, why)."""
         value = self.get(name, default)
         if not isinstance(value, numbers.Integral) or isinstance(value, bool):
-            self.fail(name, value, f"expected an integer, got {_type_name(value)}")
+            self.fail(name, value, f"expected an integer, got {type_name(value)}")
         if minimum is not None and value < minimum:
             self.fail(name, value, f"must be at least {minimum}")
         if maximum is not None and value > maximum[0]:
@@ -409,13 +352,13 @@ class _Table:
     def boolean(self, name: str, default: object = MISSING) -> bool:
         value = self.get(name, default)
         if not isinstance(value, bool):
-            self.fail(name, value, f"expected a boolean (true or false), got {_type_name(value)}")
+            self.fail(name, value, f"expected a boolean (true or false), got {type_name(value)}")
         return value
 
     def string(self, name: str, default: object = MISSING) -> str:
         value = self.get(name, default)
         if not isinstance(value, str):
-            self.fail(name, value, f"expected a string, got {_type_name(value)}")
+            self.fail(name, value, f"expected a string, got {type_name(value)}")
         return value
 
     def choice(self, name: str, options: tuple[str, ...], default: object = MISSING,
@@ -440,7 +383,7 @@ class _Table:
         if value is None:
             return None
         if not isinstance(value, dict):
-            self.fail(name, value, f"expected a table, got {_type_name(value)}")
+            self.fail(name, value, f"expected a table, got {type_name(value)}")
         sub = _Table(value, self.key(name), self.file)
         sub.check_keys(schema)
         return sub
@@ -468,7 +411,7 @@ def _choice_message(value: str, options: tuple[str, ...], what: str) -> str:
 
 def _check_number(t: _Table, name: str, value: object, rule: str | None) -> float:
     if not _is_number(value):
-        t.fail(name, value, f"expected a number, got {_type_name(value)}")
+        t.fail(name, value, f"expected a number, got {type_name(value)}")
     try:
         x = float(value)  # type: ignore[arg-type]
     except OverflowError:  # a TOML integer beyond the float range
@@ -900,77 +843,6 @@ def _statics(t: _Table | None) -> StaticsSettings:
 
 
 # ----------------------------------------------------------------------------------------
-# Discretisation helpers
-# ----------------------------------------------------------------------------------------
-
-def _ceil_count(length: float, max_length: float) -> int:
-    """Smallest n >= 1 with length / n <= max_length (forgiving float noise of 1e-9)."""
-    return max(1, math.ceil(length / max_length - 1e-9))
-
-
-def _distribute(total: int, lengths: list[float]) -> list[int]:
-    """``total`` bodies over sections proportional to length: at least one each, largest
-    remainder, summing exactly to ``total`` (requires total >= len(lengths))."""
-    quota = [total * length / sum(lengths) for length in lengths]
-    counts = [max(1, math.floor(q)) for q in quota]
-    while sum(counts) < total:  # give to the largest remainder (first on ties)
-        i = max(range(len(counts)), key=lambda k: (quota[k] - counts[k], -k))
-        counts[i] += 1
-    while sum(counts) > total:  # only possible after raising zeros to one
-        i = min((k for k in range(len(counts)) if counts[k] > 1),
-                key=lambda k: (quota[k] - counts[k], k))
-        counts[i] -= 1
-    return counts
-
-
-def body_counts(scene: Scene) -> list[int]:
-    """Number of bodies in each section, top section first.
-
-    ``grading = "uniform"``: see :func:`body_counts_uniform`. ``grading = "curvature"``: the
-    counts of the graded bodies (:func:`pipeline_fmu.grading.grade`): the same ``bodies``
-    total (or ``max_body_length`` bound), distributed by the curvature monitor instead of
-    by length. Raises :class:`SceneError` for a discretisation that cannot be met.
-    """
-    if scene.discretisation.grading == "curvature":
-        from .grading import grade  # grading builds on the scene types: import late
-
-        return grade(scene).counts
-    return body_counts_uniform(scene)
-
-
-def body_counts_uniform(scene: Scene) -> list[int]:
-    """Number of equal bodies in each section, top section first.
-
-    ``discretisation.bodies``: distributed over sections proportional to length (at least
-    one each, largest remainder, sum = bodies), then each count is raised so the section's
-    body length is <= its own ``max_body_length`` (if given). ``discretisation.max_body_length``:
-    ceil(length / min(that, section max_body_length)) per section. Neither given: 100 bodies.
-    """
-    disc = scene.discretisation
-    lengths = [s.length for s in scene.sections]
-    if disc.max_body_length is not None:
-        return [_ceil_count(s.length, min(disc.max_body_length, s.max_body_length or math.inf))
-                for s in scene.sections]
-    total = disc.bodies if disc.bodies is not None else DEFAULT_BODIES
-    counts = _distribute(total, lengths)
-    return [n if s.max_body_length is None else max(n, _ceil_count(s.length, s.max_body_length))
-            for n, s in zip(counts, scene.sections)]
-
-
-def node_count(scene: Scene) -> int:
-    """Number of nodes N + 1 (node 0 = top end, node N = bottom end)."""
-    return sum(body_counts(scene)) + 1
-
-
-def resolve_node(scene: Scene, node: int) -> int:
-    """A point-load node index (negative counts from the bottom, -1 = node N) as 0..N."""
-    n_nodes = node_count(scene)
-    if not -n_nodes <= node < n_nodes:
-        raise IndexError(f"node {node} out of range for {n_nodes} nodes")
-    return node % n_nodes
-
-
-# ----------------------------------------------------------------------------------------
 # Whole-scene checks
 # ----------------------------------------------------------------------------------------
 
@@ -1030,7 +902,6 @@ def _plausibility(scene: Scene, file: str | None) -> None:
 def _check_planar(scene: Scene, file: str | None) -> None:
     """planar = "on" needs a planar scene (pipeline_fmu.plane.scene_plane)."""
     if scene.discretisation.planar == "on":
-        from .plane import scene_plane_reason  # plane.py builds on the scene types
         normal, why = scene_plane_reason(scene)
         if normal is None:
             raise SceneError(file, "discretisation.planar", "on",

@@ -76,7 +76,7 @@ from typing import Callable, Iterable, Sequence
 import numpy as np
 
 from .key_outputs import KEYS as DYNAMIC_KEYS
-from .key_outputs import KeyOutputs, key_outputs
+from .key_outputs import KeyOutputs, key_outputs, relative_errors, worst_error
 from .scene import GRADINGS, PLANAR_MODES, Scene, dumps_toml, scene_to_dict
 
 BODY_LADDER: tuple[int, ...] = (10, 15, 20, 30, 40, 60, 80, 100, 150, 200, 300, 400, 600,
@@ -243,23 +243,6 @@ def choose(candidates: Iterable["Candidate"], tie: float = TIMING_TIE) -> "Candi
 # Evaluation
 # ----------------------------------------------------------------------------------------
 
-def relative_errors(value: dict[str, float], reference: dict[str, float],
-                    keys: Sequence[str]) -> dict[str, float]:
-    """|value - reference| / |reference| in % per key, with the conventions of
-    :func:`pipeline_fmu.key_outputs.relative_errors` (nan: nothing to compare, inf: the run
-    lost what the reference has)."""
-    out = {}
-    for k in keys:
-        v, r = value[k], reference[k]
-        if not (np.isfinite(r) and r != 0.0):
-            out[k] = float("nan")
-        elif not np.isfinite(v):
-            out[k] = float("inf")
-        else:
-            out[k] = 100.0 * abs(v - r) / abs(r)
-    return out
-
-
 SAME_RTOL = 1e-9  # key outputs this close are "the same run" (a setting with no effect)
 
 
@@ -270,11 +253,6 @@ def _same(a: dict[str, float] | None, b: dict[str, float]) -> bool:
     return all((math.isnan(a[k]) and math.isnan(b[k]))
                or abs(a[k] - b[k]) <= SAME_RTOL * max(abs(a[k]), abs(b[k]))
                for k in a)
-
-
-def worst_error(errors: dict[str, float]) -> float:
-    vals = [e for e in errors.values() if not np.isnan(e)]
-    return max(vals) if vals else float("inf")
 
 
 class _Evaluator:
@@ -720,7 +698,9 @@ def _parse_list(text: str, kind, what: str) -> list:
     return items
 
 
-def _argtype(fn):
+def argument_type(fn):
+    """An argparse ``type=`` from a parser that raises :class:`TuningInputError` (argparse
+    then names the option and exits with code 2)."""
     import argparse
 
     def wrapped(text):
@@ -738,7 +718,7 @@ def add_tune_arguments(p) -> None:
     p.add_argument("--motion", metavar="FILE.csv",
                    help="top-end motion (dynamics tuning; without it only statics are "
                         "tuned: bodies, grading, planar)")
-    p.add_argument("--tolerance", type=_argtype(parse_tolerance), default=DEFAULT_TOLERANCE,
+    p.add_argument("--tolerance", type=argument_type(parse_tolerance), default=DEFAULT_TOLERANCE,
                    metavar="1%|0.01", help="largest error of every key output against the "
                                            "reference (default 1%%)")
     p.add_argument("--duration", type=float, help="simulated time [s] (default: the motion "
@@ -748,18 +728,18 @@ def add_tune_arguments(p) -> None:
     p.add_argument("--max-bodies", type=int, default=DEFAULT_MAX_BODIES,
                    help=f"largest body count tried (default {DEFAULT_MAX_BODIES}; the "
                         "reference has twice as many)")
-    p.add_argument("--ladder", type=_argtype(lambda t: _parse_list(t, int, "--ladder")),
+    p.add_argument("--ladder", type=argument_type(lambda t: _parse_list(t, int, "--ladder")),
                    metavar="10,20,40", help="body counts to try "
                    f"(default {','.join(map(str, BODY_LADDER))}, up to --max-bodies)")
-    p.add_argument("--dt", type=_argtype(lambda t: _parse_list(t, float, "--dt")),
+    p.add_argument("--dt", type=argument_type(lambda t: _parse_list(t, float, "--dt")),
                    metavar="0.2,0.1,...", help="time steps [s] to try "
                    f"(default {','.join(f'{d:g}' for d in DT_LADDER)}; the reference uses "
                    "half the smallest)")
-    p.add_argument("--grading", type=_argtype(lambda t: _parse_list(t, str, "--grading")),
+    p.add_argument("--grading", type=argument_type(lambda t: _parse_list(t, str, "--grading")),
                    metavar="uniform,curvature", help="gradings to try (default both)")
-    p.add_argument("--planar", type=_argtype(lambda t: _parse_list(t, str, "--planar")),
+    p.add_argument("--planar", type=argument_type(lambda t: _parse_list(t, str, "--planar")),
                    metavar="auto,off", help="planar modes to try (default auto,off)")
-    p.add_argument("--rho-inf", type=_argtype(lambda t: _parse_list(t, float, "--rho-inf")),
+    p.add_argument("--rho-inf", type=argument_type(lambda t: _parse_list(t, float, "--rho-inf")),
                    dest="rho_inf", metavar="0.8,0.6",
                    help="generalized-alpha rho_inf values to try (default: the scene's)")
     p.add_argument("-o", "--output", metavar="FILE.toml",

@@ -559,13 +559,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--stop-time", type=float, default=DEFAULT_STOP_TIME,
                    help=f"DefaultExperiment stop time [s] (default {DEFAULT_STOP_TIME:g})")
     p.add_argument("--quiet", action="store_true", help="print nothing on success")
-    from ..tuning import DEFAULT_TOLERANCE, _argtype, parse_tolerance
+    from ..tuning import DEFAULT_TOLERANCE, argument_type, parse_tolerance
 
     p.add_argument("--tune", metavar="MOTION.csv",
                    help="tune the scene first (pipeline-fmu tune with this motion) and "
                         "build from the tuned scene, written next to the FMU as "
                         "<scene stem>_tuned.toml")
-    p.add_argument("--tolerance", type=_argtype(parse_tolerance), default=DEFAULT_TOLERANCE,
+    p.add_argument("--tolerance", type=argument_type(parse_tolerance), default=DEFAULT_TOLERANCE,
                    metavar="1%|0.01", help="with --tune: the tolerance (default 1%%)")
 
 

@@ -9,10 +9,11 @@ node: ``PlanarTMM(n).solve(system)`` (tmm/planar.py; chosen by pipeline_fmu.plan
 from __future__ import annotations
 
 from .banded import BandedLU, SparseLU
-from .base import ChainSolution, ChainSystem, LinearSolver, LossOfAccuracyError
+from .base import ChainSystem, LinearSolver, LossOfAccuracyError
 from .classic import ClassicTMM
 from .planar import NotPlanarError, PlanarTMM
-from .riccati import RiccatiTMM
+from .riccati_solver import RiccatiTMM
+from .solution import ChainSolution
 
 SOLVERS: dict[str, type[LinearSolver]] = {
     "riccati": RiccatiTMM,

@@ -7,8 +7,8 @@ import scipy.linalg
 import scipy.sparse
 import scipy.sparse.linalg
 
-from .base import ChainSolution, ChainSystem, LinearSolver
-from .riccati import finish
+from .base import ChainSystem, LinearSolver
+from .solution import ChainSolution
 
 BW = 11  # half-bandwidth of a block-tridiagonal matrix with 6x6 blocks
 
@@ -82,7 +82,7 @@ class BandedLU(LinearSolver):
         Dg, Lo, Up, b = assemble_dense_blocks(system)
         x = scipy.linalg.solve_banded((BW, BW), to_banded(Dg, Lo, Up), b.ravel(),
                                       check_finite=False)
-        return finish(system, x.reshape(-1, 6))
+        return ChainSolution(system, x.reshape(-1, 6))
 
 
 class SparseLU(LinearSolver):
@@ -91,4 +91,4 @@ class SparseLU(LinearSolver):
     def solve(self, system: ChainSystem) -> ChainSolution:
         Dg, Lo, Up, b = assemble_dense_blocks(system)
         x = scipy.sparse.linalg.spsolve(to_sparse(Dg, Lo, Up), b.ravel())
-        return finish(system, np.asarray(x).reshape(-1, 6))
+        return ChainSolution(system, np.asarray(x).reshape(-1, 6))

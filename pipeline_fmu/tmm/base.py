@@ -1,4 +1,5 @@
-"""The linear problem every solver here answers, and the small base class they share.
+"""The linear problem every solver here answers, and the small base class they share (the
+answer, :class:`~pipeline_fmu.tmm.solution.ChainSolution`, is in solution.py).
 
 A :class:`ChainSystem` is one linearised step of the chain (a Newton iteration in statics,
 or an implicit time step): per body k (nodes k, k+1) a 12x12 matrix and a 12-vector,
@@ -16,8 +17,12 @@ state z_k = [x_k; F_k] of the paper (eq. 27-30).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from .solution import ChainSolution
 
 
 class LossOfAccuracyError(RuntimeError):
@@ -50,50 +55,6 @@ class ChainSystem:
     @property
     def n_bodies(self) -> int:
         return self.Kb.shape[0]
-
-
-class ChainSolution:
-    """The solution x (N+1,6) of a ChainSystem. The interface forces ``F`` (N+1,6: the force
-    into body k at node k; F[N] = the reaction at node N), the support reactions and the
-    ``backward_error`` (normwise relative residual of the assembled equations) are computed
-    when first asked for, so a time step pays only for what it uses."""
-
-    def __init__(self, system: ChainSystem, x: np.ndarray, backward_error: float | None = None):
-        self.system = system
-        self.x = x
-        self._be = backward_error
-        self._F = None
-        self._reactions = None
-
-    @property
-    def backward_error(self) -> float:
-        if self._be is None:
-            from .common import backward_error
-            self._be = backward_error(self.system, self.x)
-        return self._be
-
-    def _react(self):
-        if self._reactions is None:
-            from .common import reactions
-            self._reactions = reactions(self.system, self.x)
-        return self._reactions
-
-    @property
-    def reaction_top(self) -> np.ndarray:
-        return self._react()[0]
-
-    @property
-    def reaction_bottom(self) -> np.ndarray:
-        return self._react()[1]
-
-    @property
-    def F(self) -> np.ndarray:
-        if self._F is None:
-            from .riccati import interface_forces
-            F = interface_forces(self.system.Kb, self.system.rb, self.x)
-            F[-1] = self.reaction_bottom
-            self._F = F
-        return self._F
 
 
 class LinearSolver:

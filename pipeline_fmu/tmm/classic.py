@@ -13,8 +13,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .base import ChainSolution, ChainSystem, LinearSolver, LossOfAccuracyError
-from .riccati import finish, lu_factor, lu_solve, top_parametrisation
+from .base import ChainSystem, LinearSolver, LossOfAccuracyError
+from .riccati import lu_factor, lu_solve, top_parametrisation
+from .solution import ChainSolution
 
 
 @njit(cache=True)
@@ -150,7 +151,7 @@ class ClassicTMM(LinearSolver):
         if not ok:  # singular boundary matrix once the product overflowed
             raise LossOfAccuracyError(self.name, np.inf, self.threshold,
                                       "singular matrix in the transfer matrix product")
-        sol = finish(system, x)
+        sol = ChainSolution(system, x)
         if not np.isfinite(sol.backward_error) or sol.backward_error > self.threshold:
             raise LossOfAccuracyError(self.name, sol.backward_error, self.threshold)
         return sol

@@ -33,8 +33,9 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .base import ChainSolution, ChainSystem, LinearSolver
-from .riccati import finish, riccati_kernel
+from .base import ChainSystem, LinearSolver
+from .riccati import riccati_kernel
+from .solution import ChainSolution
 
 
 class NotPlanarError(ValueError):
@@ -299,4 +300,4 @@ class PlanarTMM(LinearSolver):
         (E0, f0, v0), (EN, fN, vN) = self.reduced_ends(s)
         Kr, rr, Sr, sr = reduce_system(s.Kb, s.rb, s.Sn, s.sn, self.T)
         y = riccati_kernel(Kr, rr, Sr, sr, E0, f0, v0, EN, fN, vN)
-        return finish(system, lift(y, self.T))
+        return ChainSolution(system, lift(y, self.T))

@@ -29,7 +29,6 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .base import ChainSolution, ChainSystem, LinearSolver
 
 
 class RiccatiFactor(NamedTuple):
@@ -307,16 +306,3 @@ def interface_forces(Kb, rb, x):
                 acc += Kb[k, i, j] * x[k, j] + Kb[k, i, 6 + j] * x[k + 1, j]
             F[k, i] = acc
     return F
-
-
-def finish(system: ChainSystem, x: np.ndarray) -> ChainSolution:
-    return ChainSolution(system, x)
-
-
-class RiccatiTMM(LinearSolver):
-    name = "riccati"
-
-    def solve(self, system: ChainSystem) -> ChainSolution:
-        s = system
-        x = riccati_kernel(s.Kb, s.rb, s.Sn, s.sn, s.E0, s.fix0, s.val0, s.EN, s.fixN, s.valN)
-        return finish(system, x)
