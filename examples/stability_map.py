@@ -73,10 +73,10 @@ from __future__ import annotations
 
 import argparse
 import csv
-import dataclasses
 import math
 import sys
 import time
+import tomllib
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
@@ -92,6 +92,7 @@ from pipeline_fmu.scene import load_scene, scene_from_dict  # noqa: E402
 from pipeline_fmu.simulation import Simulation, simulate  # noqa: E402
 from pipeline_fmu.statics import StaticsConvergenceError, solve_statics  # noqa: E402
 from pipeline_fmu.tmm import LossOfAccuracyError, solve_chain  # noqa: E402
+from pipeline_fmu.verification import taut_beam  # noqa: E402
 
 RISER = ROOT / "models" / "scr_1000m.toml"
 HEAVE = ROOT / "examples" / "data" / "heave_2m_10s.csv"
@@ -102,23 +103,20 @@ OK, INACCURATE, FAILED = "ok", "inaccurate", "failed"
 STATUSES = (OK, INACCURATE, FAILED)
 
 # ----------------------------------------------------------------------------- what we document
-# (measured with this script; tests/test_stability_map.py and tests/test_tmm.py pin them)
-EXPLICIT_STABLE_UP_TO = 1.0  # x dt_estimate: every case runs at the estimate, and ...
-EXPLICIT_FAILS_FROM = 1.1  # ... blows up (ExplicitInstability) from 1.1 x on: the axial
-# estimate is tight. The riser at 25 bodies is limited by the seabed damping instead (rate
-# cBot D / (m + m_a): ok at 8.0 ms, blow-up from 8.7 ms over 150 estimates, at any mesh);
-# the estimate includes it since 0bb6e61 (6.4 ms), so there it is conservative (ok at
-# 1.5 x, fails at 2 x). Before, the estimate was 11.6 ms and it blew up from 0.75 x.
-CLASSIC_WORKS_UP_TO = 15.0  # L/lambda: classic TMM answers to <= 1e-6 (tests/test_tmm.py)
-CLASSIC_DETECT_FROM = 25.0  # L/lambda: classic TMM raises LossOfAccuracyError
-GA_ACCURATE_UP_TO = {0.0: 0.2, 0.5: 0.5, 0.8: 0.5, 1.0: 0.5}  # rho_inf -> dt [s]: peak top
-# tension within 1 % (riser, heave, 100 bodies, seabed reaction distributed over the bodies:
-# 0.17 % at 0.2 s for rho_inf 0, 0.09-0.25 % at 0.5 s for the others, 2.4-3 % at 1 s).
-# With the reaction lumped at the nodes it was 0.2 / 0.1 / 0.1 / 0.1 s.
-GA_FAILS_FROM = 2.0  # s: StepFailure (rho_inf = 1; the others run, 20-56 % off); with the
-# lumped seabed reaction Newton stalled at the touchdown node from 0.5 s on
-MOORDYN_DTM_100 = 3.0e-3  # s: largest stable dtM at 100 segments (stable dtM ~ segment length)
-MOORDYN_DTM_CAP = 4.0e-3  # s: seabed damping caps it whatever the segment count
+# (examples/data/documented_limits.toml; tests/test_stability_map.py and tests/test_tmm.py
+# read the same file and pin the limits on small cases)
+LIMITS_FILE = ROOT / "examples" / "data" / "documented_limits.toml"
+with open(LIMITS_FILE, "rb") as _fh:
+    LIMITS = tomllib.load(_fh)
+EXPLICIT_STABLE_UP_TO = LIMITS["explicit"]["stable_up_to"]  # x dt_estimate
+EXPLICIT_FAILS_FROM = LIMITS["explicit"]["fails_from"]
+CLASSIC_WORKS_UP_TO = LIMITS["classic_tmm"]["works_up_to"]  # L/lambda
+CLASSIC_DETECT_FROM = LIMITS["classic_tmm"]["detect_from"]
+GA_ACCURATE_UP_TO = {float(r): dt for r, dt in
+                     LIMITS["generalized_alpha"]["accurate_up_to"].items()}  # rho_inf -> dt [s]
+GA_FAILS_FROM = LIMITS["generalized_alpha"]["fails_from"]  # s
+MOORDYN_DTM_100 = LIMITS["moordyn"]["dtm_100"]  # s
+MOORDYN_DTM_CAP = LIMITS["moordyn"]["dtm_cap"]  # s
 
 ACCURACY = 0.01  # relative tolerance of 'ok' for tensions
 FORWARD_ERROR = 1e-6  # TMM forward error tolerance against 'banded'
@@ -221,48 +219,9 @@ def run_explicit(kind: str, bodies: int, factor: float, estimates: float = 150.0
         return exc, est
 
 
-def taut_beam_system(ratio: float, bodies: int, ends=("clamped", "clamped"), L: float = 100.0,
-                     T: float = 1e5, EA: float = 1e9):
-    """The tensioned-beam system of tests/test_tmm.py (``taut_beam``, same construction;
-    tests/test_stability_map.py checks they agree): a straight horizontal beam in air along
-    +x, stretched to tension T by its end positions, EI = T (L/ratio)^2 so that
-    L/lambda = ratio, weight 1 g/m; right-hand side 1 N/m in -z and 10 N in +y at a quarter
-    of the span."""
-    from pipeline_fmu.chain import Configuration, newton_system, static_terms
-    from pipeline_fmu.line import build_line
-
-    EI = T * (L / ratio) ** 2
-    x_end = L * (1.0 + T / EA)
-    data = {
-        "scene": {"name": "taut_beam"},
-        "environment": {"medium": "air", "gravity": 9.81},
-        "line": {"sections": [{"length": L, "EA": EA, "EI": EI, "GJ": EI / 1.3,
-                               "mass_per_length": 1e-3, "outer_diameter": 0.1}]},
-        "top": {"type": ends[0], "position": [0.0, 0.0, 0.0]},
-        "bottom": {"type": ends[1], "position": [x_end, 0.0, 0.0]},
-        "discretisation": {"bodies": bodies},
-    }
-    if ends[0] == "clamped":
-        data["top"]["axis"] = [1.0, 0.0, 0.0]
-    if ends[1] == "clamped":
-        data["bottom"]["axis"] = [-1.0, 0.0, 0.0]
-    m = build_line(scene_from_dict(data))
-    r = np.zeros((bodies + 1, 3))
-    r[:, 0] = np.linspace(0.0, x_end, bodies + 1)
-    cfg = Configuration(r, np.repeat(np.eye(3)[None], bodies + 1, axis=0))
-    terms = static_terms(m, cfg)
-    if abs(terms.g[0, 0] + T) > 1e-9 * T:
-        raise AssertionError("the beam does not carry the tension T")
-    s = newton_system(m, terms, np.zeros(6), np.zeros(6), cfg=cfg)
-    sn = np.zeros_like(s.sn)
-    sn[:, 2] = -L / bodies
-    sn[bodies // 4, 1] = 10.0
-    return dataclasses.replace(s, rb=np.zeros_like(s.rb), sn=sn)
-
-
 def tmm_cell(method: str, ratio: float, bodies: int):
     """(status, forward error or reported backward error, detail) of one TMM solve."""
-    s = taut_beam_system(ratio, bodies)
+    s = taut_beam(ratio, bodies)
     ref = solve_chain(s, "banded").x
     try:
         x = solve_chain(s, method).x

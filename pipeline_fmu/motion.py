@@ -66,6 +66,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from .errors import TableError
 from .limits import (MAX_MOTION_BYTES, MAX_MOTION_ROWS, InputFileError, PlausibilityWarning,
                      read_regular_file)
 from .results import atomic_write_text
@@ -83,23 +84,12 @@ STATIONARY_DURATION = 1.0e9  # s, default length of a stationary table (~32 year
 _TWO_PI = 2.0 * math.pi
 
 
-class MotionError(ValueError):
+class MotionError(TableError):
     """A motion table is wrong. ``str(err)`` names the file, the row (as in the file: the
     header is row 1, the first data row is row 2), the column and what is wrong. ``row``
     and ``column`` may be None for problems with the whole file."""
 
-    def __init__(self, file: str | Path | None, row: int | None, column: str | None,
-                 message: str):
-        self.file = str(file) if file is not None else "<motion>"
-        self.row = row
-        self.column = column
-        self.message = message
-        where = [self.file]
-        if row is not None:
-            where.append(f"row {row}")
-        if column is not None:
-            where.append(f"column {column!r}")
-        super().__init__(", ".join(where) + ": " + message)
+    UNNAMED = "<motion>"
 
 
 # ----------------------------------------------------------------------------------------
@@ -248,14 +238,8 @@ def continuous_hold(start: TopState | None, inp: TopState, h: float):
 
     def at(tau: float) -> TopState:
         s = float(tau) / h
-        h00, h10, h01, h11 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, \
-            -2 * s**3 + 3 * s**2, s**3 - s**2
-        d00, d10, d01, d11 = (6 * s**2 - 6 * s) / h, 3 * s**2 - 4 * s + 1, \
-            (-6 * s**2 + 6 * s) / h, 3 * s**2 - 2 * s
-        pos = h00 * p0 + h10 * h * v0 + h01 * p1 + h11 * h * v1
-        vel = d00 * p0 + d10 * v0 + d01 * p1 + d11 * v1
-        psi = h10 * h * w0 + h01 * rot + h11 * h * w1  # rotation vector from R0
-        omega = d10 * w0 + d01 * rot + d11 * w1
+        pos, vel = hermite(s, h, p0, p1 - p0, v0, v1)
+        psi, omega = hermite(s, h, 0.0, rot, w0, w1)  # rotation vector from R0
         return TopState(position=pos, R=expm(np.ascontiguousarray(psi)) @ R0, velocity=vel,
                         angular_velocity=omega, tensioner_force=inp.tensioner_force)
 
@@ -274,13 +258,11 @@ class TopSamples(NamedTuple):
     tensioner_force: np.ndarray | None  # (m,) N, or None
 
 
-def _hermite(s: np.ndarray, h: np.ndarray, x0: np.ndarray, dx: np.ndarray, v0: np.ndarray,
-             v1: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Cubic Hermite on [0, 1] (s) over an interval of length h: value ``x0 + h01 dx +
-    h (h10 v0 + h11 v1)`` with ``dx = x1 - x0``, and its time derivative. Exact at
-    s = 0 (x0, v0) by construction."""
-    s = s[:, None]
-    h = h[:, None]
+def hermite(s, h, x0, dx, v0, v1):
+    """Cubic Hermite on [0, 1] (s) over an interval of length h [s]: value ``x0 + h01 dx +
+    h (h10 v0 + h11 v1)`` with ``dx = x1 - x0``, and its time derivative; the arguments
+    broadcast (a column ``s[:, None]`` against rows of vectors). Exact at s = 0 (x0, v0) by
+    construction."""
     one = 1.0 - s
     h01 = s * s * (3.0 - 2.0 * s)
     h10 = s * one * one
@@ -429,13 +411,14 @@ class TopMotion:
         t0, t1 = self.time[i], self.time[i + 1]
         h = t1 - t0
         s = (t - t0) / h
-        position, velocity = _hermite(s, h, self.position[i],
-                                      self.position[i + 1] - self.position[i],
-                                      self.velocity[i], self.velocity[i + 1])
+        sc, hc = s[:, None], h[:, None]
+        position, velocity = hermite(sc, hc, self.position[i],
+                                     self.position[i + 1] - self.position[i],
+                                     self.velocity[i], self.velocity[i + 1])
         a0 = self.attitude[i]
         delta = np.mod(self.attitude[i + 1] - a0 + math.pi, _TWO_PI) - math.pi
         rates = self.euler_rates
-        attitude, attitude_rate = _hermite(s, h, a0, delta, rates[i], rates[i + 1])
+        attitude, attitude_rate = hermite(sc, hc, a0, delta, rates[i], rates[i + 1])
         omega = angular_velocity_from_euler_rates(attitude, attitude_rate)
         force = None
         if self.tensioner_force is not None:

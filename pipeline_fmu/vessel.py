@@ -79,6 +79,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .errors import TableError
 from .motion import TopMotion, angular_velocity_from_euler_rates, attitude_matrices
 from .results import atomic_write_text
 from .waves import WaveField, jonswap_spectrum
@@ -90,22 +91,17 @@ HEADING_KEY = "heading_deg"
 HEADING_MATCH = 1e-9  # deg: a heading this close to a table heading is that heading
 
 
-class RaoTableError(ValueError):
+class RaoTableError(TableError):
     """An RAO table is wrong. ``str(err)`` names the file, the line (as in the file), the
     column and what is wrong; ``line`` and ``column`` may be None."""
 
-    def __init__(self, file: str | Path | None, line: int | None, column: str | None,
-                 message: str):
-        self.file = str(file) if file is not None else "<rao table>"
-        self.line = line
-        self.column = column
-        self.message = message
-        where = [self.file]
-        if line is not None:
-            where.append(f"line {line}")
-        if column is not None:
-            where.append(f"column {column!r}")
-        super().__init__(", ".join(where) + ": " + message)
+    UNNAMED = "<rao table>"
+    ROW = "line"
+
+    @property
+    def line(self) -> int | None:
+        """The line of the file (1 = the first)."""
+        return self.row
 
 
 def _wrap_degrees(h) -> np.ndarray:

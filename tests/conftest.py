@@ -9,6 +9,7 @@ from __future__ import annotations
 import os
 import tempfile
 
+import pytest
 from hypothesis import settings
 
 # Hypothesis: the "ci" profile unless HYPOTHESIS_PROFILE names another. derandomize=True
@@ -25,3 +26,12 @@ settings.register_profile("ci", derandomize=True, database=None, deadline=None,
 settings.register_profile("explore", derandomize=False, database=None, deadline=None,
                           print_blob=True)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+
+@pytest.fixture(scope="session")
+def scene_fmus(tmp_path_factory):
+    """The stress harness's two scene FMUs, built once per session for the FMU host and
+    stress tests (tests/test_fmu_hosts.py, tests/test_fmu_stress.py)."""
+    from fmu_builds import stress_scene_fmus
+
+    return stress_scene_fmus(tmp_path_factory.getbasetemp() / "stress_fmus")

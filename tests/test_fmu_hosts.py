@@ -35,23 +35,6 @@ H, STEPS = 0.2, 3
 REL = 1e-12  # same code, same calls: agreement to rounding of the printed digits
 
 
-def _stress_module():
-    spec = importlib.util.spec_from_file_location("fmu_stress", REPO / "examples" / "fmu_stress.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules.setdefault("fmu_stress", module)
-    spec.loader.exec_module(module)
-    return module
-
-
-stress = _stress_module()
-
-
-@pytest.fixture(scope="session")
-def scene_fmus(tmp_path_factory) -> dict[str, Path]:
-    """The stress harness's two scene FMUs (shared with tests/test_fmu_stress.py)."""
-    return stress.build_fmus(tmp_path_factory.getbasetemp() / "stress_fmus")
-
-
 def _env_without_python() -> dict:
     env = {k: v for k, v in os.environ.items()
            if k not in ("LD_PRELOAD", "LD_LIBRARY_PATH") and not k.startswith("PYTHON")}

@@ -14,35 +14,18 @@ own, built once per session (shared with tests/test_fmu_hosts.py).
 """
 from __future__ import annotations
 
-import importlib.util
 import json
 import math
-import sys
-from pathlib import Path
 
 import pytest
+from fmu_builds import load_example
 
 pytest.importorskip("libcosimpy", reason="libcosimpy (a test dependency) is not installed: "
                                          "pip install libcosimpy")
 
-REPO = Path(__file__).resolve().parents[1]
 FMI2_ERROR = 3
 
-
-def _stress_module():
-    spec = importlib.util.spec_from_file_location("fmu_stress", REPO / "examples" / "fmu_stress.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules.setdefault("fmu_stress", module)
-    spec.loader.exec_module(module)
-    return module
-
-
-stress = _stress_module()
-
-
-@pytest.fixture(scope="session")
-def scene_fmus(tmp_path_factory) -> dict[str, Path]:
-    return stress.build_fmus(tmp_path_factory.getbasetemp() / "stress_fmus")
+stress = load_example("fmu_stress")
 
 
 def _check(results: list[dict]) -> None:

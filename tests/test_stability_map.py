@@ -38,6 +38,7 @@ from pipeline_fmu.scene import load_scene
 from pipeline_fmu.simulation import Simulation, simulate
 from pipeline_fmu.statics import StaticsConvergenceError, solve_statics
 from pipeline_fmu.tmm import LossOfAccuracyError, solve_chain
+from pipeline_fmu.verification import taut_beam
 
 ROOT = Path(__file__).resolve().parents[1]
 RISER = ROOT / "models" / "scr_1000m.toml"
@@ -99,28 +100,19 @@ def test_explicit_estimate_covers_seabed_damping():
 
 
 # ----------------------------------------------------------------------------- classic TMM
-def test_map_beam_is_the_tmm_study_beam():
-    """The map's tensioned beam is the one of tests/test_tmm.py."""
-    from test_tmm import taut_beam
-
-    a, b = smap.taut_beam_system(20.0, 25), taut_beam(20.0, 25)
-    for name in ("Kb", "rb", "Sn", "sn", "E0", "fix0", "val0", "EN", "fixN", "valN"):
-        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
-
-
 @pytest.mark.parametrize("bodies", [25, 400])
 def test_classic_tmm_boundary_at_few_and_many_bodies(bodies):
-    """tests/test_tmm.py pins WORKS_UP_TO = 15 and DETECT_FROM = 25 at 50/100/200 bodies;
-    the same holds at 25 and 400 (errors against the refined banded referee)."""
+    """tests/test_tmm.py pins the documented WORKS_UP_TO = 15 and DETECT_FROM = 25
+    (examples/data/documented_limits.toml) at 50/100/200 bodies; the same holds at 25 and
+    400 (errors against the refined banded referee)."""
     from test_tmm import DETECT_FROM, WORKS_UP_TO, referee, rel_err
 
-    assert (WORKS_UP_TO, DETECT_FROM) == (smap.CLASSIC_WORKS_UP_TO, smap.CLASSIC_DETECT_FROM)
     for ratio in (1.0, 10.0, WORKS_UP_TO):
-        s = smap.taut_beam_system(ratio, bodies)
+        s = taut_beam(ratio, bodies)
         err = rel_err(solve_chain(s, "classic").x, referee(s))
         assert err < 1e-6, (ratio, err)
     for ratio in (DETECT_FROM, 40.0, 400.0):
-        s = smap.taut_beam_system(ratio, bodies)
+        s = taut_beam(ratio, bodies)
         with pytest.raises(LossOfAccuracyError) as info:
             solve_chain(s, "classic")
         assert not info.value.backward_error <= 1e-9

@@ -39,6 +39,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import inspect
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -53,6 +54,7 @@ from pipeline_fmu.start import start_configuration
 from pipeline_fmu.tmm import ChainSystem, LossOfAccuracyError, solve_chain
 from pipeline_fmu.tmm.banded import BW, assemble_dense_blocks, to_banded
 from pipeline_fmu.tmm.common import node_equations
+from pipeline_fmu.verification import taut_beam
 
 MODELS = Path(__file__).resolve().parents[1] / "models"
 SOLVERS = ("riccati", "classic", "banded", "sparse")
@@ -141,41 +143,6 @@ def slack_line_scene(**section):
     })
 
 
-def taut_beam(ratio: float, bodies: int, ends=("clamped", "clamped"), L: float = 100.0,
-              T: float = 1e5, EA: float = 1e9) -> ChainSystem:
-    """Straight horizontal beam in air along +x, stretched to tension T by its end
-    positions (uniform strain T/EA), EI = T (L/ratio)^2 so that L/lambda = ratio.
-    Negligible weight (1 g/m); the right-hand side is a lateral load instead: 1 N/m in -z
-    and a 10 N point force in +y at a quarter of the span (the straight stretched state is
-    in equilibrium, so its own residual is round-off)."""
-    EI = T * (L / ratio) ** 2
-    x_end = L * (1.0 + T / EA)
-    data = {
-        "scene": {"name": "taut_beam"},
-        "environment": {"medium": "air", "gravity": 9.81},
-        "line": {"sections": [{"length": L, "EA": EA, "EI": EI, "GJ": EI / 1.3,
-                               "mass_per_length": 1e-3, "outer_diameter": 0.1}]},
-        "top": {"type": ends[0], "position": [0.0, 0.0, 0.0]},
-        "bottom": {"type": ends[1], "position": [x_end, 0.0, 0.0]},
-        "discretisation": {"bodies": bodies},
-    }
-    if ends[0] == "clamped":
-        data["top"]["axis"] = [1.0, 0.0, 0.0]
-    if ends[1] == "clamped":
-        data["bottom"]["axis"] = [-1.0, 0.0, 0.0]
-    m = build_line(scene_from_dict(data))
-    r = np.zeros((bodies + 1, 3))
-    r[:, 0] = np.linspace(0.0, x_end, bodies + 1)
-    cfg = Configuration(r, np.repeat(np.eye(3)[None], bodies + 1, axis=0))
-    terms = static_terms(m, cfg)
-    assert terms.g[:, 0] == pytest.approx(-T, rel=1e-9)  # the beam carries the tension T
-    s = tangent_system(m, terms, cfg)
-    sn = np.zeros_like(s.sn)
-    sn[:, 2] = -L / bodies
-    sn[bodies // 4, 1] = 10.0
-    return dataclasses.replace(s, rb=np.zeros_like(s.rb), sn=sn)
-
-
 # ----------------------------------------------------------------------------- agreement
 def _short_cases():
     pipe = slack_line_scene()
@@ -241,8 +208,13 @@ def test_riccati_matches_banded_on_the_riser_start(bodies):
 RATIOS = (1, 2, 5, 10, 15, 20, 25, 30, 40, 50, 60, 80, 100, 150, 200, 300, 400)
 BODIES = (50, 100, 200)
 ENDS = (("clamped", "clamped"), ("pinned", "clamped"))
-WORKS_UP_TO = 15  # classic returns its answer (error <= 3e-9) up to this L/lambda (measured)
-DETECT_FROM = 25  # classic must raise from this L/lambda on (measured: it does from 20 on)
+# the documented limits of the classic TMM (L/lambda): it returns its answer (error <= 3e-9)
+# up to WORKS_UP_TO and must raise from DETECT_FROM on (measured: it does from 20 on)
+with open(Path(__file__).resolve().parents[1] / "examples" / "data" / "documented_limits.toml",
+          "rb") as _fh:
+    _CLASSIC = tomllib.load(_fh)["classic_tmm"]
+WORKS_UP_TO = _CLASSIC["works_up_to"]
+DETECT_FROM = _CLASSIC["detect_from"]
 
 
 @dataclasses.dataclass

@@ -118,6 +118,9 @@ class MotionTable:
         return pos, att, vel, _angular_velocity(att, att_rate)
 
 
+# A copy of pipeline_fmu.motion.hermite (and, below, of its Euler-rate conversions): the
+# vessel FMU bundles this one file and runs on numpy alone, without pipeline_fmu installed.
+# tests/test_vessel_fmu.py checks that it interpolates as pipeline_fmu.motion.TopMotion does.
 def _hermite(s, h, x0, dx, v0, v1):
     one = 1.0 - s
     h01 = s * s * (3.0 - 2.0 * s)

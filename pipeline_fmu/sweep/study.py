@@ -70,6 +70,7 @@ from typing import Any, NoReturn
 
 import numpy as np
 
+from ..errors import MISSING, type_name
 from ..scene import SceneError, load_scene, scene_from_dict
 from ..vessel import RaoTable, RaoTableError, read_rao_table
 from .outputs import OUTPUTS, SENSES
@@ -99,30 +100,6 @@ class StudyError(ValueError):
         self.value = value
         self.expected = expected
         super().__init__(f"{self.file}: {key} = {value!r}: {expected}")
-
-
-class _Missing:
-    def __repr__(self) -> str:
-        return "<missing>"
-
-
-MISSING: Any = _Missing()
-
-
-def _type_name(value: object) -> str:
-    if isinstance(value, bool):
-        return "a boolean"
-    if isinstance(value, numbers.Integral):
-        return "an integer"
-    if isinstance(value, numbers.Real):
-        return "a float"
-    if isinstance(value, str):
-        return "a string"
-    if isinstance(value, dict):
-        return "a table"
-    if isinstance(value, list):
-        return "an array"
-    return type(value).__name__
 
 
 def _is_number(value: object) -> bool:
@@ -162,7 +139,7 @@ class _Reader:
     def table(self, name: str, required: bool = True) -> _Reader:
         value = self.get(name, MISSING if required else {})
         if not isinstance(value, dict):
-            self.fail(name, value, f"expected a table, got {_type_name(value)}")
+            self.fail(name, value, f"expected a table, got {type_name(value)}")
         sub = _Reader(value, self.key(name), self.file)
         sub.check_keys()
         return sub
@@ -170,7 +147,7 @@ class _Reader:
     def string(self, name: str, default: object = MISSING) -> str:
         value = self.get(name, default)
         if not isinstance(value, str):
-            self.fail(name, value, f"expected a string, got {_type_name(value)}")
+            self.fail(name, value, f"expected a string, got {type_name(value)}")
         return value
 
     def number(self, name: str, default: object = MISSING, rule: str = "") -> float:
@@ -180,7 +157,7 @@ class _Reader:
     def integer(self, name: str, default: object = MISSING, minimum: int | None = None) -> int:
         value = self.get(name, default)
         if not isinstance(value, numbers.Integral) or isinstance(value, bool):
-            self.fail(name, value, f"expected an integer, got {_type_name(value)}")
+            self.fail(name, value, f"expected an integer, got {type_name(value)}")
         if minimum is not None and value < minimum:
             self.fail(name, value, f"must be at least {minimum}")
         return int(value)
@@ -222,7 +199,7 @@ _RULES = {
 
 def _number(r: _Reader, name: str, value: object, rule: str) -> float:
     if not _is_number(value):
-        r.fail(name, value, f"expected a number, got {_type_name(value)}")
+        r.fail(name, value, f"expected a number, got {type_name(value)}")
     x = float(value)  # type: ignore[arg-type]
     if not math.isfinite(x):
         r.fail(name, value, "must be a finite number (not nan or inf)")
