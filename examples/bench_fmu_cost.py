@@ -80,8 +80,8 @@ def ensure_fmu(rebuild: bool = False) -> Path:
     import json
     import zipfile
 
-    from pipeline_fmu.fmu.export import PACKAGE_DIR, build_fmu
-    from pipeline_fmu.fmu.slave import package_digest
+    from pipeline_fmu.fmu.build import PACKAGE_DIR, build_fmu
+    from pipeline_fmu.fmu.resources import package_digest
 
     path = BUILD / "scr_1000m_tuned.fmu"
     if path.is_file() and not rebuild:

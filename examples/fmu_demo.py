@@ -36,7 +36,7 @@ def main(argv: list[str] | None = None) -> int:
     import fmpy
     from fmpy.util import read_csv
 
-    from pipeline_fmu.fmu.export import build_fmu
+    from pipeline_fmu.fmu.build import build_fmu
     from pipeline_fmu.plotting import plt, save_figure
     from pipeline_fmu.results import atomic_write_text
     from pipeline_fmu.scene import SceneError, load_scene

@@ -72,7 +72,7 @@ def _scene_copy(src: Path, name: str, folder: Path) -> Path:
 def build_fmus(folder: str | Path, binary: str = "ours", quiet: bool = True) -> dict[str, Path]:
     """The two scene FMUs in ``folder`` ({"A": path, "B": path}), built when missing.
     ``binary="pythonfmu"``: copies with pythonfmu's own Linux library instead of ours."""
-    from pipeline_fmu.fmu.export import build_fmu
+    from pipeline_fmu.fmu.build import build_fmu
 
     folder = Path(folder).resolve()
     folder.mkdir(parents=True, exist_ok=True)

@@ -274,7 +274,7 @@ def _sweep(args: argparse.Namespace) -> int:
 
 
 def _build(args: argparse.Namespace) -> int:
-    from .fmu.export import run
+    from .fmu.build import run
 
     return run(args, prog="pipeline-fmu build")
 
@@ -366,7 +366,7 @@ def build_parser() -> argparse.ArgumentParser:
                                      "that keep the key outputs within a tolerance")
     add_tune_arguments(tn)
     tn.set_defaults(func=_tune)
-    from .fmu.export import add_arguments
+    from .fmu.build import add_arguments
 
     bd = sub.add_parser("build", help="build the FMI 2.0 co-simulation FMU of a scene")
     add_arguments(bd)

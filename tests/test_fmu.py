@@ -7,6 +7,7 @@ validation and the timing report.
 """
 from __future__ import annotations
 
+import ast
 import json
 import math
 import os
@@ -33,14 +34,14 @@ from fmpy.simulation import Input  # noqa: E402
 from fmpy.util import read_csv  # noqa: E402
 from fmpy.validation import validate_fmu  # noqa: E402
 
-from pipeline_fmu.fmu import export  # noqa: E402
-from pipeline_fmu.fmu.export import BuildInputError, build_fmu, model_identifier, \
+from pipeline_fmu.fmu.build import BuildError, BuildInputError, build_fmu, model_identifier, \
     parse_nodes  # noqa: E402
 from pipeline_fmu.fmu.model_description import OSP_NAMESPACE, UNITS  # noqa: E402
 from pipeline_fmu.fmu import state as state_format  # noqa: E402
-from pipeline_fmu.fmu.slave import (INPUTS, MAX_SUBSTEPS, MAX_TOP_RATE,  # noqa: E402
-                                    MAX_TOP_SPEED, MERGE_FRACTION, MOTION_INPUTS,
-                                    NODE_FIELDS, fmu_guid)
+from pipeline_fmu.fmu.resources import fmu_guid  # noqa: E402
+from pipeline_fmu.fmu.slave import MERGE_FRACTION  # noqa: E402
+from pipeline_fmu.fmu.variables import (INPUTS, MAX_SUBSTEPS, MAX_TOP_RATE,  # noqa: E402
+                                        MAX_TOP_SPEED, MOTION_INPUTS, NODE_FIELDS)
 from pipeline_fmu.motion import TopState, continuous_hold  # noqa: E402
 from pipeline_fmu.rotations import euler_zyx  # noqa: E402
 from pipeline_fmu.scene import load_scene  # noqa: E402
@@ -292,10 +293,37 @@ def test_fmu_contents(small_fmu, small_scene):
     assert not [n for n in names if n.endswith((".pyc", ".pyo"))]
     assert [n for n in names if n.endswith(".nbi")]
     assert all("/__pycache__/" in n for n in names if n.endswith((".nbi", ".nbc")))
-    for pkg in ("numpy", "scipy", "numba", "pythonfmu", "matplotlib", "tqdm"):
-        assert f"{pkg}>={version(pkg)}" in req.splitlines()
+    # only what the runtime imports (the FMU runs: every test below drives this one)
+    assert [line for line in req.splitlines() if not line.startswith("#")] == [
+        f"{pkg}>={version(pkg)}" for pkg in ("numba", "numpy", "pythonfmu", "scipy")]
     assert config["n_bodies"] == 50 and config["nodes"] == list(range(51))
     assert (small_fmu.path.stat().st_mode & 0o777) == (0o666 & ~_umask())
+
+
+def test_fmu_bundles_only_the_runtime(small_fmu):
+    """No tuner, study, MoorDyn driver, plotting or command line in the FMU, and no
+    bundled source imports matplotlib, tqdm or moordyn (not even inside a function)."""
+    with zipfile.ZipFile(small_fmu.path) as z:
+        sources = {n: z.read(n).decode() for n in z.namelist()
+                   if n.startswith("resources/") and n.endswith(".py")}
+    package = {n[len("resources/pipeline_fmu/"):] for n in sources
+               if n.startswith("resources/pipeline_fmu/")}
+    assert {"scene.py", "simulation.py", "statics.py", "fmu/slave.py", "fmu/variables.py",
+            "tmm/riccati.py", "integrators/generalized_alpha.py"} <= package
+    for left_out in ("tuning.py", "cli.py", "plotting.py", "peer_moordyn.py", "progress.py",
+                     "fmu/build.py", "sweep/study.py", "io/moordyn_deck.py"):
+        assert left_out not in package, left_out
+    assert not [n for n in package if n.startswith("fmu/templates/")]
+    for name, text in sources.items():
+        for node in ast.walk(ast.parse(text, name)):
+            if isinstance(node, ast.Import):
+                mods = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and not node.level:
+                mods = [node.module or ""]
+            else:
+                continue
+            for mod in mods:
+                assert mod.split(".")[0] not in ("matplotlib", "tqdm", "moordyn"), (name, mod)
 
 
 def _umask():
@@ -1256,7 +1284,7 @@ def test_failure_after_staging_leaves_nothing(tmp_path, small_scene, monkeypatch
         return ["injected problem"]
     import fmpy.validation
     monkeypatch.setattr(fmpy.validation, "validate_fmu", fail)
-    with pytest.raises(export.BuildError, match="injected problem"):
+    with pytest.raises(BuildError, match="injected problem"):
         build_fmu(small_scene, tmp_path / "x.fmu", nodes="0")
     assert list(tmp_path.iterdir()) == []
 

@@ -293,7 +293,7 @@ def test_cli_statics_only_non_tty(scene_file, tmp_path):
 
 
 def test_build_tune_bad_input_exit_2_before_tuning(scene_file, tmp_path, capsys):
-    from pipeline_fmu.fmu.export import main as build_main
+    from pipeline_fmu.fmu.build import main as build_main
 
     fmu = tmp_path / "hang.fmu"
     assert build_main([str(scene_file), "-o", str(fmu), "--tune",

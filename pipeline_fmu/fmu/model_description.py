@@ -2,7 +2,7 @@
 
 pythonfmu 0.7 writes a minimal model description (no units, no ModelStructure
 dependencies, no InitialUnknowns). :func:`finish_model_description` rewrites it from the
-one variable list of :func:`pipeline_fmu.fmu.slave.interface`:
+one variable list of :func:`pipeline_fmu.fmu.variables.interface`:
 
 * ``UnitDefinitions`` with SI base units for m, m/s, m/s2, rad, rad/s, N, N.m, s and a
   ``unit`` on every dimensional variable, a ``description`` on every variable;
@@ -17,7 +17,7 @@ one variable list of :func:`pipeline_fmu.fmu.slave.interface`:
 * ``DefaultExperiment`` (start 0, the build's stop time, stepSize = the internal time
   step) and the ``CoSimulation`` capability flags;
 * the ``guid``: a name-based UUID of the build's configuration and scene
-  (:func:`pipeline_fmu.fmu.slave.fmu_guid`) instead of pythonfmu's random one, so that
+  (:func:`pipeline_fmu.fmu.resources.fmu_guid`) instead of pythonfmu's random one, so that
   the running FMU knows its own GUID (it stamps and checks its states with it).
 
 :func:`osp_model_description` writes the OSP-IS 1.0 variable groups of the top end.
@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 
-from .slave import Var
+from .variables import Var
 
 # unit -> exponents of the SI base units (fmi2 BaseUnit attributes)
 UNITS: dict[str, dict[str, int]] = {
@@ -76,7 +76,7 @@ def finish_model_description(xml: bytes, variables: list[Var], *, description: s
                              stop_time: float, step_size: float,
                              guid: str | None = None) -> bytes:
     """The final modelDescription.xml (bytes, UTF-8) from pythonfmu's ``xml``; ``guid``
-    replaces pythonfmu's random one (:func:`pipeline_fmu.fmu.slave.fmu_guid`, which the
+    replaces pythonfmu's random one (:func:`pipeline_fmu.fmu.resources.fmu_guid`, which the
     FMU computes again at run time to stamp and check its states)."""
     root = ET.fromstring(xml)
     if root.get("fmiVersion") != "2.0":

@@ -1,15 +1,15 @@
 """The pythonfmu adapter: FMI 2.0 co-simulation calls onto one
 :class:`~pipeline_fmu.simulation.Simulation`. It adds no physics.
 
-One FMU is built per scene (:mod:`pipeline_fmu.fmu.export`). Its resources folder holds
+One FMU is built per scene (:mod:`pipeline_fmu.fmu.build`). Its resources folder holds
 the scene file, a copy of the ``pipeline_fmu`` package, the static equilibrium solved at
-build time (:data:`STATICS_FILE`) and the build configuration (:data:`CONFIG_FILE`); the
+build time and the build configuration (:mod:`pipeline_fmu.fmu.resources`); the
 generated slave script (a ``pythonfmu.Fmi2Slave`` subclass named after the model
 identifier) puts the resources folder first on ``sys.path``, imports this bundled package
 and hands every call to a :class:`SlaveCore`.
 
 Interface (SI units, global frame, z up; the full list with descriptions is
-:func:`interface`)
+:func:`pipeline_fmu.fmu.variables.interface`)
 ----------------------------------------------------------------------------------------
 * inputs (Real, continuous): ``top.x top.y top.z`` [m] absolute position of the top end
   (vessel hang-off point), ``top.roll top.pitch top.yaw`` [rad] vessel attitude (intrinsic
@@ -94,304 +94,43 @@ traceback on stderr).
 
 State
 -----
-``getFMUstate`` copies everything the next steps depend on into an :class:`FmuState`: a
+``getFMUstate`` copies everything the next steps depend on into an
+:class:`~pipeline_fmu.fmu.state.FmuState`: a
 flat dict of named numpy arrays (``Simulation.get_state()`` under ``sim.``, the adapter's
 inputs, parameters, outputs, counters, mode and hold under ``fmu.``), stamped with the
-FMU's GUID (:func:`fmu_guid`) and a digest of its scene (:func:`scene_digest`). It is
+FMU's GUID (:func:`~pipeline_fmu.fmu.resources.fmu_guid`) and a digest of its scene
+(:func:`~pipeline_fmu.fmu.resources.scene_digest`). It is
 serialised by :mod:`pipeline_fmu.fmu.state` as plain data (no pickle); ``setFMUstate``
 and ``deSerializeFMUstate`` reject, with fmi2Error and the reason, a state of another FMU
 or scene, a foreign format version, or bytes that are not a well-formed state.
 """
 from __future__ import annotations
 
-import dataclasses
-import hashlib
 import io
-import json
 import math
 import sys
 import threading
 import time
-import uuid
 import warnings
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from . import state as state_format
+from .resources import (CONFIG_FILE, fmu_guid, package_digest, read_config, scene_digest,
+                        statics_from_npz)
+from .state import FmuState
+from .variables import (COUNTERS, CURRENT_SCALE, MAX_CURRENT_SCALE, MAX_SUBSTEPS,
+                        MAX_TENSIONER_FACTOR, MAX_TIME_STEP, MAX_TOP_RATE, MAX_TOP_SPEED,
+                        MAX_YAW, MIN_TIME_STEP, NODE_FIELDS, PARAMETERS, RHO_INF, TIME_STEP,
+                        input_names, interface)
 
-CONFIG_FILE = "pipeline_fmu_config.json"
-STATICS_FILE = "pipeline_fmu_statics.npz"
-CONFIG_FORMAT = 1
-PACKAGE = "pipeline_fmu"
 MERGE_FRACTION = 1e-3  # a last internal step shorter than this fraction of dt is merged
-
-# limits of one call (see the module docstring)
-MAX_SUBSTEPS = 1000  # internal steps per doStep
 MAX_CALL_SECONDS = 60.0  # wall time of one doStep [s]
-MIN_TIME_STEP = 1e-5  # solver.time_step [s]
-MAX_TIME_STEP = 10.0
-MAX_CURRENT_SCALE = 10.0
-MAX_TOP_SPEED = 20.0  # m/s: top.v*, and the mean speed of the top end over a step
-MAX_TOP_RATE = 2.0  # rad/s: top.w*, and the mean rate of turn over a step
-MAX_YAW = 1000.0  # rad (|roll|, |pitch| <= pi)
-MAX_TENSIONER_FACTOR = 100.0  # tensioner.force <= this x the scene's tension
-
-INPUTS = ("top.x", "top.y", "top.z", "top.roll", "top.pitch", "top.yaw",
-          "top.vx", "top.vy", "top.vz", "top.wx", "top.wy", "top.wz", "tensioner.force")
-MOTION_INPUTS = INPUTS[:12]
-TIME_STEP, RHO_INF, CURRENT_SCALE = "solver.time_step", "solver.rho_inf", "current.speed_scale"
-PARAMETERS = (TIME_STEP, RHO_INF, CURRENT_SCALE)
-NODE_FIELDS = ("x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az", "fx", "fy", "fz",
-               "mx", "my", "mz", "tension", "bending_moment")
-COUNTERS = ("solver.newton_iterations", "solver.substeps")
-GUID_NAMESPACE = uuid.UUID("3f0c2b8e-5d1a-4c7e-9a43-6b2f1e0d9c57")
 
 # FMI 2.0 co-simulation modes
 INSTANTIATED, INITIALIZATION, STEPPING, TERMINATED = 0, 1, 2, 3
 MODE_NAMES = ("instantiated", "in initialization mode", "stepping", "terminated")
-
-_HOLD_POSITION = ("held input (MoorDyn's coupling, continuous): over a communication step "
-                  "[t, t+h] the top end moves from where the last step left it to "
-                  "top.x/y/z + top.vx/vy/vz * h, arriving with velocity top.vx/vy/vz")
-_HOLD_ATTITUDE = ("held input (MoorDyn's coupling, continuous): over a communication step "
-                  "[t, t+h] the attitude turns from where the last step left it to "
-                  "expm(h [top.wx/wy/wz]x) R(top.roll, top.pitch, top.yaw)")
-
-
-@dataclass(frozen=True)
-class Var:
-    """One FMI variable of the interface (in value-reference order)."""
-
-    name: str
-    type: str  # "Real" or "Integer"
-    causality: str  # "input", "parameter" or "output"
-    variability: str  # "continuous", "discrete", "fixed" or "tunable"
-    initial: str | None  # "exact", "calculated" or None (not allowed for inputs)
-    unit: str | None
-    description: str
-
-
-# ----------------------------------------------------------------------------------------
-# Interface: the one list of variables (slave registration and model description)
-# ----------------------------------------------------------------------------------------
-
-def input_names(config: dict) -> tuple[str, ...]:
-    """The inputs of a scene's FMU: the 12 motion inputs, and ``tensioner.force`` for a
-    tensioner top end only."""
-    return INPUTS if config["top_type"] == "tensioner" else MOTION_INPUTS
-
-
-def interface(config: dict) -> list[Var]:
-    """Every variable of the FMU, in value-reference order: inputs, parameters, the top
-    outputs, the per-node outputs (:data:`NODE_FIELDS` per exported node) and the two
-    Integer solver outputs."""
-    tensioner = config["top_type"] == "tensioner"
-    v: list[Var] = []
-
-    def inp(name, unit, text):
-        v.append(Var(name, "Real", "input", "continuous", None, unit, text))
-
-    xyz = ("x", "y", "z")
-    for c in xyz:
-        inp(f"top.{c}", "m", f"Global {c} of the top end (vessel hang-off point, absolute "
-                             f"position) at the start of the communication step; "
-                             f"{_HOLD_POSITION}")
-    for c, what in (("roll", "roll (about x)"), ("pitch", "pitch (about y)"),
-                    ("yaw", "yaw (about z)")):
-        bound = "|yaw| <= 1000" if c == "yaw" else "|angle| <= pi"
-        inp(f"top.{c}", "rad", f"Vessel {what} at the start of the communication step, "
-                               f"intrinsic z-y-x Euler angle (R = Rz(yaw) Ry(pitch) "
-                               f"Rx(roll)), {bound}; the top end turns with R(t) R(0)^T "
-                               f"from its static orientation; {_HOLD_ATTITUDE}")
-    for c in xyz:
-        inp(f"top.v{c}", "m/s", f"Global {c} velocity of the top end, held constant over "
-                                f"each communication step (|v| <= {MAX_TOP_SPEED:g} m/s); "
-                                f"{_HOLD_POSITION}")
-    for c in xyz:
-        inp(f"top.w{c}", "rad/s", f"Global {c} component of the vessel's spatial angular "
-                                  f"velocity (dR/dt = [w]x R), held constant over each "
-                                  f"communication step (|w| <= {MAX_TOP_RATE:g} rad/s); "
-                                  f"{_HOLD_ATTITUDE}")
-    if tensioner:
-        inp("tensioner.force", "N", "Tensioner force [N] pulling the pipe end out along "
-                                    "the tensioner axis (towards the vessel), held "
-                                    "constant over each communication step")
-
-    v.append(Var(TIME_STEP, "Real", "parameter", "fixed", "exact", "s",
-                 f"Internal time step of the integrator, in [{MIN_TIME_STEP:g}, "
-                 f"{MAX_TIME_STEP:g}] s: a communication step of size h is split into "
-                 f"ceil(h/dt) internal steps (at most {MAX_SUBSTEPS}), the last one "
-                 f"shorter"))
-    rho_text = ("Spectral radius at infinite frequency of the generalized-alpha "
-                "integrator, in [0, 1] (1: no numerical damping)")
-    if config["integrator"] != "generalized-alpha":
-        rho_text += f"; ignored by this scene's {config['integrator']} integrator"
-    v.append(Var(RHO_INF, "Real", "parameter", "fixed", "exact", None, rho_text))
-    cur_text = (f"Factor on the scene's current velocity profile, |scale| <= "
-                f"{MAX_CURRENT_SCALE:g}, applied from the next doStep (the start state is "
-                f"the static equilibrium with the scene's current)")
-    if not config["has_current"]:
-        cur_text += "; this scene has no current, so it has no effect"
-    v.append(Var(CURRENT_SCALE, "Real", "parameter", "tunable", "exact", None, cur_text))
-
-    def out(name, unit, text):
-        v.append(Var(name, "Real", "output", "continuous", "calculated", unit, text))
-
-    for c in xyz:
-        out(f"top.f{c}", "N", f"Global {c} component of the force the pipe exerts on the "
-                              f"vessel at the top end")
-    for c in xyz:
-        out(f"top.m{c}", "N.m", f"Global {c} component of the moment the pipe exerts on "
-                                f"the vessel at the top end")
-    out("top_tension", "N", "Effective tension at the top end (node 0): magnitude of the "
-                            "top support force")
-    if tensioner:
-        out("top.stroke", "m", "Tensioner stroke: slide of the pipe end along the "
-                               "tensioner axis relative to the vessel point top.x/y/z, "
-                               "positive when pipe is paid out")
-    out("touchdown.arc_length", "m", "Arc length from the top end to the touchdown point "
-                                     "(first node in seabed contact); -1 when no node "
-                                     "touches the seabed")
-    out("max_bending_moment", "N.m", "Largest bending moment over all nodes of the line")
-    s = config["arc_length"]
-    n_last = config["n_bodies"]
-    for i in config["nodes"]:
-        where = f"node {i} (arc length {s[i]:.6g} m from the top)"
-        if i == 0:
-            below = "the pipe exerts on the vessel (node 0, the line below it acting on " \
-                    "the top support: equal to top.fx/fy/fz, top.mx/my/mz)"
-        elif i == n_last:
-            below = "the bottom support exerts on the line (node N, the last node)"
-        else:
-            below = f"the line below node {i} exerts on the line above it"
-        for c in xyz:
-            out(f"node[{i}].{c}", "m", f"Global {c} position of {where}")
-        for c in xyz:
-            out(f"node[{i}].v{c}", "m/s", f"Global {c} velocity of {where}")
-        for c in xyz:
-            out(f"node[{i}].a{c}", "m/s2", f"Global {c} acceleration of {where}")
-        for c in xyz:
-            out(f"node[{i}].f{c}", "N", f"Global {c} component of the force {below}, at "
-                                        f"{where}")
-        for c in xyz:
-            out(f"node[{i}].m{c}", "N.m", f"Global {c} component of the moment {below}, "
-                                          f"at {where}")
-        out(f"node[{i}].tension", "N", f"Effective tension at {where}")
-        out(f"node[{i}].bending_moment", "N.m", f"Bending moment at {where}")
-    v.append(Var(COUNTERS[0], "Integer", "output", "discrete", "calculated",
-                 None, "Newton iterations of the last communication step (sum over its "
-                       "internal steps)"))
-    v.append(Var(COUNTERS[1], "Integer", "output", "discrete", "calculated", None,
-                 "Internal integrator steps of the last communication step, including "
-                 "step halvings"))
-    return v
-
-
-# ----------------------------------------------------------------------------------------
-# Bundled files: configuration, static equilibrium, package digest, identity
-# ----------------------------------------------------------------------------------------
-
-def read_config(resources: str | Path) -> dict:
-    path = Path(resources) / CONFIG_FILE
-    config = json.loads(path.read_text(encoding="utf-8"))
-    if config.get("format") != CONFIG_FORMAT:
-        raise ValueError(f"{path}: unsupported configuration format "
-                         f"{config.get('format')!r} (expected {CONFIG_FORMAT})")
-    return config
-
-
-def config_text(config: dict) -> str:
-    """The configuration file's text (what :func:`fmu_guid` hashes)."""
-    return json.dumps(config, indent=1)
-
-
-def fmu_guid(config_bytes: bytes, scene_bytes: bytes) -> str:
-    """The FMU's GUID: a name-based UUID of its configuration file and its scene file (the
-    configuration holds the package digest, the discretisation and the exported nodes),
-    so that the same build inputs give the same GUID and any change gives another."""
-    h = hashlib.sha256(config_bytes)
-    h.update(b"\0")
-    h.update(scene_bytes)
-    return str(uuid.uuid5(GUID_NAMESPACE, h.hexdigest()))
-
-
-def scene_digest(scene_bytes: bytes, bodies: int) -> bytes:
-    """sha256 of the scene file and the number of bodies (the state's "scene hash")."""
-    h = hashlib.sha256(scene_bytes)
-    h.update(f"\0bodies={int(bodies)}".encode())
-    return h.digest()
-
-
-def statics_to_npz(result) -> bytes:
-    """A :class:`~pipeline_fmu.results.StaticResult` as .npz bytes: every array field as an
-    array, the other fields as JSON (lists of arrays are left out)."""
-    arrays, meta = {}, {}
-    for f in dataclasses.fields(result):
-        value = getattr(result, f.name)
-        if isinstance(value, np.ndarray):
-            arrays[f.name] = value
-        elif isinstance(value, list) and value and isinstance(value[0], np.ndarray):
-            continue
-        else:
-            meta[f.name] = value
-    buf = io.BytesIO()
-    np.savez(buf, __meta__=np.array(json.dumps(meta, default=_json_default)), **arrays)
-    return buf.getvalue()
-
-
-def statics_from_npz(path: str | Path):
-    """The :class:`~pipeline_fmu.results.StaticResult` saved by :func:`statics_to_npz`."""
-    from ..results import StaticResult
-
-    with np.load(path, allow_pickle=False) as data:
-        fields = {k: np.array(data[k]) for k in data.files if k != "__meta__"}
-        fields.update(json.loads(str(data["__meta__"])))
-    known = {f.name for f in dataclasses.fields(StaticResult)}
-    return StaticResult(**{k: v for k, v in fields.items() if k in known})
-
-
-def _json_default(value):
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    raise TypeError(f"cannot store {type(value).__name__} in JSON")
-
-
-def package_digest(folder: str | Path) -> str:
-    """sha256 over the relative paths and contents of the ``.py`` files of a package
-    folder (``__pycache__`` excluded): identifies the code an FMU runs."""
-    folder = Path(folder)
-    h = hashlib.sha256()
-    for path in sorted(folder.rglob("*.py")):
-        if "__pycache__" in path.parts:
-            continue
-        h.update(path.relative_to(folder).as_posix().encode())
-        h.update(b"\0")
-        h.update(path.read_bytes())
-        h.update(b"\0")
-    return h.hexdigest()
-
-
-# ----------------------------------------------------------------------------------------
-# FMU states
-# ----------------------------------------------------------------------------------------
-
-class FmuState:
-    """One saved state of an FMU instance (what ``fmi2GetFMUstate`` hands out): named
-    arrays (copies), the GUID of the FMU and the digest of its scene."""
-
-    def __init__(self, arrays: dict[str, np.ndarray], guid: str, digest: bytes):
-        self.arrays = arrays
-        self.guid = guid
-        self.scene_digest = digest
-
-    def to_bytes(self) -> bytes:
-        """The serialised state (:mod:`pipeline_fmu.fmu.state`; the FMU's binary keeps
-        the bytes with the state, so this runs once per state)."""
-        return state_format.encode(self.arrays, self.guid, self.scene_digest)
 
 
 # ----------------------------------------------------------------------------------------
@@ -1144,8 +883,4 @@ class SlaveCore:
         self.fresh = [True, True, True]
 
 
-__all__ = ["CONFIG_FILE", "COUNTERS", "CallRefused", "FmuState", "INPUTS",
-           "MAX_CALL_SECONDS", "MAX_SUBSTEPS", "MAX_TOP_RATE", "MAX_TOP_SPEED",
-           "MOTION_INPUTS", "NODE_FIELDS", "STATICS_FILE", "SlaveCore", "Var", "config_text",
-           "fmu_guid", "input_names", "interface", "package_digest", "read_config",
-           "scene_digest", "statics_from_npz", "statics_to_npz"]
+__all__ = ["CallRefused", "SlaveCore"]

@@ -14,7 +14,7 @@ offset  bytes  field
 24      4      u32 CRC-32 (zlib's) of the body
 28      4      u32 length of the manifest (the first part of the body)
 32      40     the FMU's GUID, ASCII, NUL padded
-72      32     sha256 of the scene (:func:`pipeline_fmu.fmu.slave.scene_digest`)
+72      32     sha256 of the scene (:func:`pipeline_fmu.fmu.resources.scene_digest`)
 104     24     zero
 ======  =====  ==========================================================================
 
@@ -165,3 +165,18 @@ def decode(data: bytes, guid: str | None = None,
 
 __all__ = ["DTYPES", "DecodedState", "FORMAT_VERSION", "HEADER_SIZE", "MAGIC",
            "MAX_STATE_BYTES", "StateFormatError", "decode", "encode"]
+
+
+class FmuState:
+    """One saved state of an FMU instance (what ``fmi2GetFMUstate`` hands out): named
+    arrays (copies), the GUID of the FMU and the digest of its scene."""
+
+    def __init__(self, arrays: dict[str, np.ndarray], guid: str, digest: bytes):
+        self.arrays = arrays
+        self.guid = guid
+        self.scene_digest = digest
+
+    def to_bytes(self) -> bytes:
+        """The serialised state (:mod:`pipeline_fmu.fmu.state`; the FMU's binary keeps
+        the bytes with the state, so this runs once per state)."""
+        return encode(self.arrays, self.guid, self.scene_digest)

@@ -2,7 +2,7 @@
 co-simulation uses, driven by fmpy.
 
 The case's scene (its sea, offset, current and overrides applied) is written as a scene
-file and built into an FMU by :func:`pipeline_fmu.fmu.export.build_fmu` (all nodes
+file and built into an FMU by :func:`pipeline_fmu.fmu.build.build_fmu` (all nodes
 exported), once per distinct scene: FMUs are kept in a folder keyed by the sha256 of the
 scene text (``$PIPELINE_FMU_SWEEP_FMU_DIR``, default ``<tmp>/pipeline_fmu_sweep_fmus``), so
 the cases of one scene share one build. ``fmpy.simulate_fmu`` then runs it with the
@@ -36,7 +36,7 @@ def fmu_folder() -> Path:
 
 def case_fmu(scene: Scene) -> Path:
     """The FMU of ``scene`` (built unless the folder has it)."""
-    from ..fmu.export import build_fmu
+    from ..fmu.build import build_fmu
 
     text = dumps_toml(scene_to_dict(scene))
     digest = hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
