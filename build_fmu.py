@@ -6,7 +6,8 @@
 
 Writes FILE.fmu and FILE_OspModelDescription.xml. Exit codes: 0 built, 1 the build failed
 (no FMU written), 2 bad input (scene file, arguments). Same as ``pipeline-fmu build``;
-the logic is in :mod:`pipeline_fmu.fmu.build`.
+the logic is in :mod:`pipeline_fmu.fmu.build`, the arguments in
+:func:`pipeline_fmu.cli.build_main`.
 
 ``--tune MOTION.csv`` first runs the tuner (``pipeline-fmu tune``) and builds the FMU from
 the tuned scene, which is written next to the FMU as ``<scene stem>_tuned.toml``. The same
@@ -18,7 +19,7 @@ from __future__ import annotations
 
 import sys
 
-from pipeline_fmu.fmu.build import main
+from pipeline_fmu.cli import build_main
 
 if __name__ == "__main__":
-    sys.exit(main(prog="build_fmu.py"))
+    sys.exit(build_main(prog="build_fmu.py"))

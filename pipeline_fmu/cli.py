@@ -262,21 +262,32 @@ def _modes(args: argparse.Namespace) -> int:
 
 
 def _tune(args: argparse.Namespace) -> int:
-    from .tuning import cli
+    """``pipeline-fmu tune`` (SceneError is handled by the caller, like every command)."""
+    from .motion import MotionError
+    from .tuning import TuningError, TuningInputError, run_tune
 
-    return cli(args)
+    try:
+        run_tune(args.scene, args.motion, args.output, tolerance=args.tolerance,
+                 duration=args.duration, t_from=args.t_from, max_bodies=args.max_bodies,
+                 ladder=args.ladder, dts=args.dt, gradings=args.grading,
+                 planars=args.planar, rho_infs=args.rho_inf)
+    except (MotionError, TuningInputError) as exc:
+        print(f"pipeline-fmu: {exc}", file=sys.stderr)
+        return 2
+    except TuningError as exc:
+        print(f"pipeline-fmu tune: {args.scene}: {exc}", file=sys.stderr)
+        return 1
+    return 0
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    from .sweep.cli import run
+    from .sweep.command import run
 
     return run(args)
 
 
 def _build(args: argparse.Namespace) -> int:
-    from .fmu.build import run
-
-    return run(args, prog="pipeline-fmu build")
+    return build_command(args, prog="pipeline-fmu build")
 
 
 def _import_moordyn(args: argparse.Namespace) -> int:
@@ -302,6 +313,181 @@ def _fatigue(args: argparse.Namespace) -> int:
     from .results.fatigue import cli
 
     return cli(args)
+
+
+# ----------------------------------------------------------------------------------------
+# pipeline-fmu tune, pipeline-fmu build / python build_fmu.py
+# ----------------------------------------------------------------------------------------
+
+def argument_type(fn):
+    """An argparse ``type=`` from a parser that raises
+    :class:`~pipeline_fmu.tuning.TuningInputError` (argparse then names the option and
+    exits with code 2)."""
+    from .tuning import TuningInputError
+
+    def wrapped(text):
+        try:
+            return fn(text)
+        except TuningInputError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+    wrapped.__name__ = getattr(fn, "__name__", "value")
+    return wrapped
+
+
+def add_tune_arguments(p: argparse.ArgumentParser) -> None:
+    """The ``pipeline-fmu tune`` arguments."""
+    from .tuning import (BODY_LADDER, DEFAULT_MAX_BODIES, DEFAULT_TOLERANCE, DT_LADDER,
+                         MAX_DEFAULT_DURATION, parse_list, parse_tolerance)
+
+    p.add_argument("scene", help="scene file (TOML)")
+    p.add_argument("--motion", metavar="FILE.csv",
+                   help="top-end motion (dynamics tuning; without it only statics are "
+                        "tuned: bodies, grading, planar)")
+    p.add_argument("--tolerance", type=argument_type(parse_tolerance), default=DEFAULT_TOLERANCE,
+                   metavar="1%|0.01", help="largest error of every key output against the "
+                                           "reference (default 1%%)")
+    p.add_argument("--duration", type=float, help="simulated time [s] (default: the motion "
+                   f"length, at most {MAX_DEFAULT_DURATION:g} s)")
+    p.add_argument("--t-from", type=float, dest="t_from",
+                   help="key outputs over t >= T_FROM [s] (default 20%% of the duration)")
+    p.add_argument("--max-bodies", type=int, default=DEFAULT_MAX_BODIES,
+                   help=f"largest body count tried (default {DEFAULT_MAX_BODIES}; the "
+                        "reference has twice as many)")
+    p.add_argument("--ladder", type=argument_type(lambda t: parse_list(t, int, "--ladder")),
+                   metavar="10,20,40", help="body counts to try "
+                   f"(default {','.join(map(str, BODY_LADDER))}, up to --max-bodies)")
+    p.add_argument("--dt", type=argument_type(lambda t: parse_list(t, float, "--dt")),
+                   metavar="0.2,0.1,...", help="time steps [s] to try "
+                   f"(default {','.join(f'{d:g}' for d in DT_LADDER)}; the reference uses "
+                   "half the smallest)")
+    p.add_argument("--grading", type=argument_type(lambda t: parse_list(t, str, "--grading")),
+                   metavar="uniform,curvature", help="gradings to try (default both)")
+    p.add_argument("--planar", type=argument_type(lambda t: parse_list(t, str, "--planar")),
+                   metavar="auto,off", help="planar modes to try (default auto,off)")
+    p.add_argument("--rho-inf", type=argument_type(lambda t: parse_list(t, float, "--rho-inf")),
+                   dest="rho_inf", metavar="0.8,0.6",
+                   help="generalized-alpha rho_inf values to try (default: the scene's)")
+    p.add_argument("-o", "--output", metavar="FILE.toml",
+                   help="tuned scene to write (default <scene stem>_tuned.toml next to "
+                        "the scene; never the scene itself)")
+
+
+
+def add_build_arguments(p: argparse.ArgumentParser) -> None:
+    """The ``pipeline-fmu build`` / ``python build_fmu.py`` arguments."""
+    from .fmu.build import DEFAULT_STOP_TIME
+    from .tuning import DEFAULT_TOLERANCE, parse_tolerance
+
+    p.add_argument("scene", help="scene file (TOML)")
+    p.add_argument("-o", "--output", required=True, metavar="FILE.fmu",
+                   help="the FMU to write (its OspModelDescription.xml goes next to it)")
+    p.add_argument("--nodes", default="all", metavar="all|every:K|0,10,20",
+                   help="nodes with outputs (default all; every:K includes the last node)")
+    p.add_argument("--name", help="model name: the model identifier is PipelineFMU_NAME "
+                                  "(default: the scene's name)")
+    p.add_argument("--bodies", type=int, help="number of bodies (overrides the scene)")
+    p.add_argument("--stop-time", type=float, default=DEFAULT_STOP_TIME,
+                   help=f"DefaultExperiment stop time [s] (default {DEFAULT_STOP_TIME:g})")
+    p.add_argument("--quiet", action="store_true", help="print nothing on success")
+    p.add_argument("--tune", metavar="MOTION.csv",
+                   help="tune the scene first (pipeline-fmu tune with this motion) and "
+                        "build from the tuned scene, written next to the FMU as "
+                        "<scene stem>_tuned.toml")
+    p.add_argument("--tolerance", type=argument_type(parse_tolerance), default=DEFAULT_TOLERANCE,
+                   metavar="1%|0.01", help="with --tune: the tolerance (default 1%%)")
+
+
+def build_command(args: argparse.Namespace, prog: str = "build_fmu.py") -> int:
+    """Build from parsed arguments; prints one clear message on failure."""
+    from .fmu.build import BuildError, BuildInputError, build_fmu
+    from .statics import StaticsConvergenceError
+
+    say = None if args.quiet else (lambda msg: print(f"{prog}: {msg}", flush=True))
+    scene = args.scene
+    if getattr(args, "tune", None):
+        from .motion import MotionError
+        from .tuning import TuningError, TuningInputError, run_tune
+
+        if Path(args.output).suffix != ".fmu":
+            print(f"{prog}: -o {args.output}: the FMU file name must end in .fmu",
+                  file=sys.stderr)
+            return 2
+        tuned = Path(args.output).with_name(f"{Path(args.scene).stem}_tuned.toml")
+        try:
+            _, scene = run_tune(args.scene, args.tune, tuned, tolerance=args.tolerance,
+                                progress=not args.quiet,
+                                echo=None if args.quiet else print)
+        except (SceneError, MotionError, TuningInputError) as exc:
+            print(f"{prog}: {exc}", file=sys.stderr)
+            return 2
+        except TuningError as exc:
+            print(f"{prog}: {args.scene}: the tuning failed, no FMU written: {exc}",
+                  file=sys.stderr)
+            return 1
+    try:
+        res = build_fmu(scene, args.output, nodes=args.nodes, name=args.name,
+                        bodies=args.bodies, stop_time=args.stop_time, progress=say)
+    except (SceneError, BuildInputError) as exc:
+        print(f"{prog}: {exc}", file=sys.stderr)
+        return 2
+    except StaticsConvergenceError as exc:
+        print(f"{prog}: {args.scene}: the statics did not converge, no FMU written: {exc}",
+              file=sys.stderr)
+        return 1
+    except BuildError as exc:
+        print(f"{prog}: {args.scene}: no FMU written: {exc}", file=sys.stderr)
+        return 1
+    if not args.quiet:
+        rows = [("FMU", str(res.path)), ("OSP model description", str(res.osp_path)),
+                ("model identifier", res.model_identifier),
+                ("bodies / exported nodes", f"{res.n_bodies} / {len(res.nodes)}"),
+                ("variables", str(res.variables)),
+                ("static top tension", f"{res.top_tension / 1e3:.2f} kN")]
+        width = max(len(k) for k, _ in rows)
+        for k, v in rows:
+            print(f"{k:<{width}}  {v}")
+    return 0
+
+
+def build_main(argv: list[str] | None = None, prog: str = "build_fmu.py") -> int:
+    """``python build_fmu.py``: build an FMU from the command line; the exit code."""
+    p = argparse.ArgumentParser(prog=prog, description="Build an FMI 2.0 co-simulation "
+                                                       "FMU of a scene.")
+    add_build_arguments(p)
+    try:
+        args = p.parse_args(argv)
+    except SystemExit as exc:  # argparse already printed its message
+        return int(exc.code or 0)
+    return build_command(args, prog)
+
+
+def add_sweep_arguments(p: argparse.ArgumentParser) -> None:
+    """The ``pipeline-fmu sweep`` arguments (run by :func:`pipeline_fmu.sweep.command.run`)."""
+    p.add_argument("study", nargs="?", help="study file (TOML); see pipeline_fmu.sweep.study")
+    p.add_argument("--scheduler", metavar="ADDRESS|local|synchronous",
+                   help="where the cases run: 'local' (a LocalCluster, one worker process "
+                        "per core; the default), 'synchronous' (in this process), or the "
+                        "address of a Dask scheduler (tcp://host:8786; default "
+                        "$DASK_SCHEDULER_ADDRESS when set)")
+    p.add_argument("--workers", type=int, metavar="N",
+                   help="worker processes of the local cluster (default: the cores)")
+    p.add_argument("--resume", action="store_true",
+                   help="skip the cases already in RESULTS_DIR (same inputs, by content "
+                        "hash) and run the others")
+    p.add_argument("-o", "--out", metavar="RESULTS_DIR",
+                   help="results folder (default out/<study file stem>)")
+    p.add_argument("--retries", type=int, default=3, metavar="N",
+                   help="times a case whose worker died is sent again before it is "
+                        "recorded as lost-worker (default 3)")
+    p.add_argument("--timeseries", action="store_true",
+                   help="also keep each case's time series (RESULTS_DIR/timeseries.zarr)")
+    p.add_argument("--via", choices=("direct", "fmu"), default="direct",
+                   help="run each case through the direct API (default) or through the "
+                        "case scene's FMU with fmpy")
+    p.add_argument("--report", metavar="RESULTS_DIR",
+                   help="redraw the charts and the summary of RESULTS_DIR from its table "
+                        "(no study file needed)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -360,16 +546,12 @@ def build_parser() -> argparse.ArgumentParser:
     md.add_argument("--plot", metavar="FILE.png",
                     help="plot the mode shapes (side and plan view)")
     md.set_defaults(func=_modes)
-    from .tuning import add_tune_arguments
-
     tn = sub.add_parser("tune", help="the cheapest bodies / grading / planar / time step "
                                      "that keep the key outputs within a tolerance")
     add_tune_arguments(tn)
     tn.set_defaults(func=_tune)
-    from .fmu.build import add_arguments
-
     bd = sub.add_parser("build", help="build the FMI 2.0 co-simulation FMU of a scene")
-    add_arguments(bd)
+    add_build_arguments(bd)
     bd.set_defaults(func=_build)
     im = sub.add_parser("import-moordyn", help="MoorDyn input file -> one scene per line")
     im.add_argument("deck", help="MoorDyn v1 or v2 input file")
@@ -395,8 +577,6 @@ def build_parser() -> argparse.ArgumentParser:
     ft.add_argument("--plot", metavar="FILE.png", help="damage and life along the line")
     ft.add_argument("--json", action="store_true", help="print one JSON object")
     ft.set_defaults(func=_fatigue)
-    from .sweep.cli import add_arguments as add_sweep_arguments
-
     sw = sub.add_parser("sweep", help="an operability study: a load-case matrix on Dask, "
                                       "or --report RESULTS_DIR")
     add_sweep_arguments(sw)

@@ -124,12 +124,12 @@ def test_tuner_chose_a_cheapest_passing_and_a_cheaper_one_fails(tuned):
     ok = [c for c in res.candidates if c.status == "ok"]
     # the cheapest up to the timing noise, and of those tied in cost the most accurate
     tied = [c for c in ok if c.wall_time <= min(o.wall_time for o in ok) * (1 + TIMING_TIE)]
-    assert ch in tied and ch.worst == min(c.worst for c in tied)
+    assert ch in tied and ch.worst_percent == min(c.worst_percent for c in tied)
     # a setting cheaper by construction (fewer bodies, no shorter step) is in the table
     # and fails the tolerance: the tuner chose, it did not just take the finest
     cheaper = [c for c in res.candidates
                if c.setting.bodies < ch.setting.bodies and c.setting.dt >= ch.setting.dt]
-    assert any(c.status == "inaccurate" and c.worst > 100.0 * TOLERANCE for c in cheaper)
+    assert any(c.status == "inaccurate" and c.worst_percent > 100.0 * TOLERANCE for c in cheaper)
     # no full cross product: fewer runs than the settings space
     assert len(res.candidates) < len(SEARCH["ladder"]) * len(SEARCH["dts"]) * 2
     assert set(res.convergence.changes) == set(res.keys)
@@ -293,7 +293,7 @@ def test_cli_statics_only_non_tty(scene_file, tmp_path):
 
 
 def test_build_tune_bad_input_exit_2_before_tuning(scene_file, tmp_path, capsys):
-    from pipeline_fmu.fmu.build import main as build_main
+    from pipeline_fmu.cli import build_main
 
     fmu = tmp_path / "hang.fmu"
     assert build_main([str(scene_file), "-o", str(fmu), "--tune",

@@ -15,7 +15,7 @@ MODELS = Path(__file__).resolve().parents[1] / "models"
 
 
 def _cand(wall, worst):
-    return Candidate(Setting(10), 10, wall, {}, worst=worst, status="ok")
+    return Candidate(Setting(10), 10, wall, {}, worst_percent=worst, status="ok")
 
 
 def test_timing_ties_go_to_the_more_accurate():

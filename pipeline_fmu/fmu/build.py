@@ -40,13 +40,13 @@ within the tolerance), the tuned scene is written next to the FMU as
 ``pipeline-fmu tune SCENE --motion MOTION.csv -o x_tuned.toml && python build_fmu.py
 x_tuned.toml -o x.fmu``.
 
-Exit codes of :func:`main` (and of ``pipeline-fmu build``): 0 built, 1 the build failed
-(statics did not converge, the bundled copy failed, validation problems), 2 bad input
-(scene file, arguments).
+The command line (``python build_fmu.py``, ``pipeline-fmu build``) is
+:func:`pipeline_fmu.cli.build_main`; its exit codes: 0 built, 1 the build failed (statics
+did not converge, the bundled copy failed, validation problems), 2 bad input (scene file,
+arguments).
 """
 from __future__ import annotations
 
-import argparse
 import importlib.metadata
 import json
 import os
@@ -61,7 +61,7 @@ from pathlib import Path
 
 from ..import_graph import import_graph
 from ..results import atomic_write_bytes
-from ..scene import SceneError, load_scene
+from ..scene import load_scene
 from . import model_description as md
 from . import native
 from .resources import (CONFIG_FILE, CONFIG_FORMAT, STATICS_FILE, config_text, fmu_guid,
@@ -450,91 +450,3 @@ def _finish_fmu(raw: Path, dest: Path, variables, description: str, config: dict
             arc = "resources/" + f.relative_to(stage.resolve()).as_posix()
             if arc not in names:
                 zout.write(f, arc)
-
-
-# ----------------------------------------------------------------------------------------
-# Command line
-# ----------------------------------------------------------------------------------------
-
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("scene", help="scene file (TOML)")
-    p.add_argument("-o", "--output", required=True, metavar="FILE.fmu",
-                   help="the FMU to write (its OspModelDescription.xml goes next to it)")
-    p.add_argument("--nodes", default="all", metavar="all|every:K|0,10,20",
-                   help="nodes with outputs (default all; every:K includes the last node)")
-    p.add_argument("--name", help="model name: the model identifier is PipelineFMU_NAME "
-                                  "(default: the scene's name)")
-    p.add_argument("--bodies", type=int, help="number of bodies (overrides the scene)")
-    p.add_argument("--stop-time", type=float, default=DEFAULT_STOP_TIME,
-                   help=f"DefaultExperiment stop time [s] (default {DEFAULT_STOP_TIME:g})")
-    p.add_argument("--quiet", action="store_true", help="print nothing on success")
-    from ..tuning import DEFAULT_TOLERANCE, argument_type, parse_tolerance
-
-    p.add_argument("--tune", metavar="MOTION.csv",
-                   help="tune the scene first (pipeline-fmu tune with this motion) and "
-                        "build from the tuned scene, written next to the FMU as "
-                        "<scene stem>_tuned.toml")
-    p.add_argument("--tolerance", type=argument_type(parse_tolerance), default=DEFAULT_TOLERANCE,
-                   metavar="1%|0.01", help="with --tune: the tolerance (default 1%%)")
-
-
-def run(args: argparse.Namespace, prog: str = "build_fmu.py") -> int:
-    """Build from parsed arguments; prints one clear message on failure."""
-    from ..statics import StaticsConvergenceError
-
-    say = None if args.quiet else (lambda msg: print(f"{prog}: {msg}", flush=True))
-    scene = args.scene
-    if getattr(args, "tune", None):
-        from ..motion import MotionError
-        from ..tuning import TuningError, TuningInputError, run_tune
-
-        if Path(args.output).suffix != ".fmu":
-            print(f"{prog}: -o {args.output}: the FMU file name must end in .fmu",
-                  file=sys.stderr)
-            return 2
-        tuned = Path(args.output).with_name(f"{Path(args.scene).stem}_tuned.toml")
-        try:
-            _, scene = run_tune(args.scene, args.tune, tuned, tolerance=args.tolerance,
-                                progress=not args.quiet,
-                                echo=None if args.quiet else print)
-        except (SceneError, MotionError, TuningInputError) as exc:
-            print(f"{prog}: {exc}", file=sys.stderr)
-            return 2
-        except TuningError as exc:
-            print(f"{prog}: {args.scene}: the tuning failed, no FMU written: {exc}",
-                  file=sys.stderr)
-            return 1
-    try:
-        res = build_fmu(scene, args.output, nodes=args.nodes, name=args.name,
-                        bodies=args.bodies, stop_time=args.stop_time, progress=say)
-    except (SceneError, BuildInputError) as exc:
-        print(f"{prog}: {exc}", file=sys.stderr)
-        return 2
-    except StaticsConvergenceError as exc:
-        print(f"{prog}: {args.scene}: the statics did not converge, no FMU written: {exc}",
-              file=sys.stderr)
-        return 1
-    except BuildError as exc:
-        print(f"{prog}: {args.scene}: no FMU written: {exc}", file=sys.stderr)
-        return 1
-    if not args.quiet:
-        rows = [("FMU", str(res.path)), ("OSP model description", str(res.osp_path)),
-                ("model identifier", res.model_identifier),
-                ("bodies / exported nodes", f"{res.n_bodies} / {len(res.nodes)}"),
-                ("variables", str(res.variables)),
-                ("static top tension", f"{res.top_tension / 1e3:.2f} kN")]
-        width = max(len(k) for k, _ in rows)
-        for k, v in rows:
-            print(f"{k:<{width}}  {v}")
-    return 0
-
-
-def main(argv: list[str] | None = None, prog: str = "build_fmu.py") -> int:
-    p = argparse.ArgumentParser(prog=prog, description="Build an FMI 2.0 co-simulation "
-                                                       "FMU of a scene.")
-    add_arguments(p)
-    try:
-        args = p.parse_args(argv)
-    except SystemExit as exc:  # argparse already printed its message
-        return int(exc.code or 0)
-    return run(args, prog)

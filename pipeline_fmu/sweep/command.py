@@ -5,46 +5,18 @@
                        [--via direct|fmu]
     pipeline-fmu sweep --report RESULTS_DIR
 
-Exit codes: 0 every case finished with status ok; 1 some cases failed, were lost with
-their worker, or the run was interrupted (their rows say why; ``--resume`` runs what is
+The arguments are :func:`pipeline_fmu.cli.add_sweep_arguments`. Exit codes: 0 every case
+finished with status ok; 1 some cases failed, were lost with their worker, or the run was
+interrupted (their rows say why; ``--resume`` runs what is
 missing); 2 bad input (study, scene or RAO file, arguments, a results folder in use).
 """
 from __future__ import annotations
 
-import argparse
 import signal
 import sys
 from pathlib import Path
 
 DEFAULT_OUT = Path("out")
-
-
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("study", nargs="?", help="study file (TOML); see pipeline_fmu.sweep.study")
-    p.add_argument("--scheduler", metavar="ADDRESS|local|synchronous",
-                   help="where the cases run: 'local' (a LocalCluster, one worker process "
-                        "per core; the default), 'synchronous' (in this process), or the "
-                        "address of a Dask scheduler (tcp://host:8786; default "
-                        "$DASK_SCHEDULER_ADDRESS when set)")
-    p.add_argument("--workers", type=int, metavar="N",
-                   help="worker processes of the local cluster (default: the cores)")
-    p.add_argument("--resume", action="store_true",
-                   help="skip the cases already in RESULTS_DIR (same inputs, by content "
-                        "hash) and run the others")
-    p.add_argument("-o", "--out", metavar="RESULTS_DIR",
-                   help="results folder (default out/<study file stem>)")
-    p.add_argument("--retries", type=int, default=3, metavar="N",
-                   help="times a case whose worker died is sent again before it is "
-                        "recorded as lost-worker (default 3)")
-    p.add_argument("--timeseries", action="store_true",
-                   help="also keep each case's time series (RESULTS_DIR/timeseries.zarr)")
-    p.add_argument("--via", choices=("direct", "fmu"), default="direct",
-                   help="run each case through the direct API (default) or through the "
-                        "case scene's FMU with fmpy")
-    p.add_argument("--report", metavar="RESULTS_DIR",
-                   help="redraw the charts and the summary of RESULTS_DIR from its table "
-                        "(no study file needed)")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
 def _terminate(signum, frame):
@@ -56,7 +28,9 @@ def _err(msg: str) -> int:
     return 2
 
 
-def run(args: argparse.Namespace) -> int:
+def run(args) -> int:
+    """Run ``pipeline-fmu sweep`` from its parsed arguments
+    (:func:`pipeline_fmu.cli.add_sweep_arguments`); the exit code."""
     from ..scene import SceneError
     from .engine import SweepError, run_study
     from .report import write_report
