@@ -1,4 +1,4 @@
-"""One flexible body: the floating-frame-of-reference beam of METHOD.md, in 3-D.
+"""One flexible body: the floating-frame-of-reference beam of docs/method.md, in 3-D.
 
 Body k joins interface nodes i = k and j = k+1. Its floating frame is rigidly attached to
 node i (position r_i, orientation R_i). Its elastic coordinates are the 6 static interface
@@ -14,7 +14,7 @@ is the cubic interface-mode shape:
 with K_b the bending and torsion part of the clamped-free stiffness (12EI/L^3, -+6EI/L^2,
 4EI/L per plane; GJ/L) and G_0 the consistent geometric matrix (6/5L, -+1/10, 2L/15). The
 term 1/2 q^T G_0 q = int 1/2 (v'^2 + w'^2) dx is the axial shortening due to bending of the
-mode shape ("bowing"). METHOD.md's purely quadratic energy 1/2 q^T K_e q drops it; then a
+mode shape ("bowing"). The seed paper's quadratic energy 1/2 q^T K_e q drops it; then a
 body bent by theta shows an artificial axial strain of about -theta^2/6 measured in its
 root frame, i.e. an axial force EA theta^2/6, which for steel pipe (EA/T ~ 1e4) exceeds the
 real tension once a body turns by about one degree. With the bowing term a uniformly bent

@@ -8,7 +8,7 @@ examples/results/stability_map.csv).
   at 50 ... 200 bodies run at 1.0 x and blow up from 1.1 x (the axial estimate is tight).
   The riser at 25 bodies is limited by the seabed damping instead (ok at 8.0 ms, blow-up
   from 8.7 ms); the estimate includes it (6.4 ms), so there it runs up to 1.25 x and blows
-  up at 1.5 x. (Before 0bb6e61 the estimate was 11.6 ms and it blew up from 0.75 x.)
+  up at 1.5 x (docs/design.md).
 * Classic TMM on the tensioned beam: works (forward error <= 1e-6) up to L/lambda = 15,
   raises LossOfAccuracyError from 20 on (we document 25), at every body count 25 ... 400,
   never silently. tests/test_tmm.py pins this at 50, 100 and 200 bodies; here the same at

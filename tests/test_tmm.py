@@ -27,10 +27,8 @@ L/lambda = 20 on it raises (its raw forward error there: 1e-8 at 20, 1e-5 at 25,
 Riccati stays below 3.3e-9 everywhere (worst: 200 bodies, L/lambda = 2, where the
 bending stiffness of 0.5 m bodies of a stiff beam makes the system itself ill conditioned).
 
-History: before tmm/common.py scaled the prescribed boundary rows, the classic solver
-returned those answers silently (reported backward error ~ 1/max|K| ~ 2.5e-10 < 1e-9), and
-before tmm/banded.py scaled them, plain 'banded' itself lost up to 3e-8 on this family.
-test_classic_never_returns_garbage_silently and the referee comparisons guard both.
+test_classic_never_returns_garbage_silently and the referee comparisons check that no
+solver returns such an answer silently (how that was once possible: docs/design.md).
 
 Run ``pytest tests/test_tmm.py -s`` to see the tables.
 """
