@@ -335,7 +335,7 @@ class Simulation:
             self._wl = waterline_scratch(self.model.n_bodies)
         c = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
         waterline_outputs_to(c(self.state.cfg.r), self._s_nodes, self._L, la.half_band,
-                             float(self.state.t), la.wave_amp, la.wave_omega, la.wave_k,
+                             la.w_dry, la.w_sub, float(self.state.t), la.wave_amp, la.wave_omega, la.wave_k,
                              la.wave_cos, la.wave_sin, la.wave_phase, c(out.tension),
                              c(out.bending_moment), self._wl, res)
         if self.scene.environment.medium != "water":
@@ -651,8 +651,9 @@ class _Recorder:
         la = sim.dyn.arrays
         wl = np.full((n, 7), np.nan)
         waterline_series_to(self.position[:n], np.ascontiguousarray(times[:n]), sim._s_nodes,
-                            sim._L, la.half_band, la.wave_amp, la.wave_omega, la.wave_k,
-                            la.wave_cos, la.wave_sin, la.wave_phase, self.tension[:n],
+                            sim._L, la.half_band, la.w_dry, la.w_sub, la.wave_amp,
+                            la.wave_omega, la.wave_k, la.wave_cos, la.wave_sin,
+                            la.wave_phase, self.tension[:n],
                             self.bending[:n], waterline_scratch(sim.model.n_bodies), wl)
         if sim.scene.environment.medium != "water":
             wl[:] = 0.0

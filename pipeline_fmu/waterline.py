@@ -683,16 +683,21 @@ NO_WATERLINE = -1.0  # waterline arc length [m] of a line that does not cross th
 
 @njit(cache=True)
 def waterline_outputs_to(r: np.ndarray, s_nodes: np.ndarray, L: np.ndarray,
-                         half_band: np.ndarray, t: float, amplitude: np.ndarray,
+                         half_band: np.ndarray, w_dry: np.ndarray, w_sub: np.ndarray,
+                         t: float, amplitude: np.ndarray,
                          omega: np.ndarray, k: np.ndarray, cos_dir: np.ndarray,
                          sin_dir: np.ndarray, phase: np.ndarray, tension: np.ndarray,
                          bending: np.ndarray, wl: WaterlineScratch, out: np.ndarray) -> None:
     """The waterline outputs of one line state into out (7,): [arc length of the first
     crossing going down from the top (:func:`waterline_crossing`; NO_WATERLINE if the line
-    does not cross), its x, y, z, the wetted length (:func:`wetted_length`), the tension and
-    the bending moment there (linear in arc length between the node values ``tension``,
-    ``bending`` (N+1,))]. Without a crossing the position, tension and bending are 0.
-    Units m, m, N, N.m; ``wl`` scratch."""
+    does not cross), its x, y, z, the wetted length (:func:`wetted_length`), the effective
+    tension and the bending moment there]. The tension is carried from each node of the
+    crossing body to the waterline with the weight per length of the node's side, dry
+    w_dry above the surface, submerged w_sub below (N,) [N/m] (dT = w dz: exact for a
+    cable in still water, where the tension's slope changes at the waterline), and the two
+    estimates averaged; the bending moment is linear in arc length between the node values
+    ``tension``, ``bending`` (N+1,). Without a crossing the position, tension and bending
+    are 0. Units m, m, N, N.m; ``wl`` scratch."""
     pos = wl.rc
     b, arc = waterline_crossing(r, s_nodes, t, amplitude, omega, k, cos_dir, sin_dir, phase,
                                 pos, wl.qL)
@@ -712,13 +717,21 @@ def waterline_outputs_to(r: np.ndarray, s_nodes: np.ndarray, L: np.ndarray,
     out[1] = pos[0]
     out[2] = pos[1]
     out[3] = pos[2]
-    out[5] = tension[b] + lam * (tension[b + 1] - tension[b])
+    zw = pos[2]
+    g = wl.qL
+    wi = w_dry[b] if surface_height(r[b, 0], r[b, 1], r[b, 2], t, amplitude, omega, k,
+                                    cos_dir, sin_dir, phase, g) > 0.0 else w_sub[b]
+    wj = w_dry[b] if surface_height(r[b + 1, 0], r[b + 1, 1], r[b + 1, 2], t, amplitude,
+                                    omega, k, cos_dir, sin_dir, phase, g) > 0.0 else w_sub[b]
+    out[5] = 0.5 * ((tension[b] + wi * (zw - r[b, 2]))
+                    + (tension[b + 1] + wj * (zw - r[b + 1, 2])))
     out[6] = bending[b] + lam * (bending[b + 1] - bending[b])
 
 
 @njit(cache=True)
 def waterline_series_to(position: np.ndarray, times: np.ndarray, s_nodes: np.ndarray,
-                        L: np.ndarray, half_band: np.ndarray, amplitude: np.ndarray,
+                        L: np.ndarray, half_band: np.ndarray, w_dry: np.ndarray,
+                        w_sub: np.ndarray, amplitude: np.ndarray,
                         omega: np.ndarray, k: np.ndarray, cos_dir: np.ndarray,
                         sin_dir: np.ndarray, phase: np.ndarray, tension: np.ndarray,
                         bending: np.ndarray, wl: WaterlineScratch, out: np.ndarray) -> None:
@@ -735,8 +748,9 @@ def waterline_series_to(position: np.ndarray, times: np.ndarray, s_nodes: np.nda
             for c in range(7):
                 out[i, c] = np.nan
             continue
-        waterline_outputs_to(position[i], s_nodes, L, half_band, times[i], amplitude, omega,
-                             k, cos_dir, sin_dir, phase, tension[i], bending[i], wl, out[i])
+        waterline_outputs_to(position[i], s_nodes, L, half_band, w_dry, w_sub, times[i],
+                             amplitude, omega, k, cos_dir, sin_dir, phase, tension[i],
+                             bending[i], wl, out[i])
 
 
 def line_waterline(model, r: np.ndarray, t: float, tension: np.ndarray,
@@ -752,7 +766,8 @@ def line_waterline(model, r: np.ndarray, t: float, tension: np.ndarray,
         wa = tuple(np.zeros(0) for _ in range(6))
     out = np.zeros(7)
     c = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
+    w_dry = model.mass * model.scene.environment.gravity
     waterline_outputs_to(c(r), c(model.s), c(model.L), c(0.5 * np.asarray(model.diameter)),
-                         float(t), *wa, c(tension), c(bending),
+                         c(w_dry), c(model.w_sub), float(t), *wa, c(tension), c(bending),
                          waterline_scratch(model.n_bodies), out)
     return out
