@@ -586,12 +586,20 @@ def test_body_terms_equal_their_numpy_reading():
     (pipeline_fmu.assembly.assemble); the numpy reading of the same sum, kernel by kernel,
     must give the same residual,
     stiffness and damping (the riser moving, in seabed contact; its scene has no waves: the
-    wave terms of hydro_loads are checked against finite differences in test_loads)."""
+    wave terms of hydro_loads are checked against finite differences in test_loads). The
+    reading sums the submerged kernels, so the riser, whose top body at z = 0 reaches into
+    the band of the wetted loads, runs with every body submerged
+    (``partial_submergence = false``); the bodies near the surface have their own numpy
+    reading in test_waterline_integration."""
+    import dataclasses
+
     from pipeline_fmu.body import chain_internal
     from pipeline_fmu.inertia import chain_inertia_rotated
     from pipeline_fmu.loads import distributed_loads, hydro_loads, seabed_contact
 
     scene = load_scene(MODELS / "scr_1000m.toml")
+    scene = dataclasses.replace(scene, environment=dataclasses.replace(
+        scene.environment, partial_submergence=False))
     sim = Simulation(scene, bodies=30)
     dyn, m = sim.dyn, sim.model
     rng = np.random.default_rng(2)

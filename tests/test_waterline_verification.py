@@ -205,6 +205,12 @@ def test_riser_hang_off_lifted_5m_statics():
     assert lift == pytest.approx(10536.9, abs=1.0)
     assert lift == pytest.approx(c5.top_tension - c0.top_tension, rel=2.5e-2)
     assert r5.iterations <= 8
+    # the waterline output: top minus waterline tension = the dry weight of the 5 m in air
+    # (measured 6291.54 N against 6291.98 N, 7e-5)
+    assert r5.waterline_position[2] == pytest.approx(0.0, abs=1e-9)
+    assert r5.top_tension - r5.waterline_tension == pytest.approx(W_RISER_DRY * 5.0,
+                                                                  rel=7e-4)
+    assert r0.waterline_arc_length == 0.0  # hung off at z = 0: the crossing is the top
 
 
 @pytest.mark.parametrize("name, submerged", [("splash_zone_hose", "scr_1000m"),
