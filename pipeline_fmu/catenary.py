@@ -40,7 +40,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
+from .roots import brentq
 
 __all__ = ["ideal_catenary_profile", "CatenaryState", "CatenaryLine", "solve_catenary", "SEABED_TOL"]
 

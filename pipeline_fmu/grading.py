@@ -87,7 +87,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-from scipy.optimize import brentq
+from .roots import brentq
 
 from .catenary import solve_catenary
 from .scene import DEFAULT_BODIES, Scene, SceneError, _distribute

@@ -13,7 +13,6 @@ chain's). A step whose state turns non-finite or absurd stops with
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg
 
 from ..dynamics import DynamicModel
 from ..state import Configuration, MotionState
@@ -71,6 +70,8 @@ def _body_omega_max(dyn: DynamicModel, k: int) -> float:
     for node in range(2):
         M[6 * node + 3:6 * node + 6, 6 * node + 3:6 * node + 6] += np.diag(
             np.maximum(Jl[k + node] * 0.5, 1e-30))
+    import scipy.linalg  # here, not with the package (start-up time of the command line)
+
     lam = scipy.linalg.eigh(0.5 * (K + K.T), M, eigvals_only=True)
     return float(np.sqrt(max(lam.max(), 0.0)))
 

@@ -3,9 +3,6 @@ solver (scipy.linalg.solve_banded), or to SuperLU (scipy.sparse.linalg.spsolve).
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg
-import scipy.sparse
-import scipy.sparse.linalg
 
 from .base import ChainSolution, ChainSystem, LinearSolver
 from .riccati import finish
@@ -57,7 +54,11 @@ def _block_indices(n: int):
     return diag, up, lo
 
 
-def to_sparse(Dg, Lo, Up) -> scipy.sparse.csc_matrix:
+def to_sparse(Dg, Lo, Up):
+    """The system as a scipy.sparse CSC matrix (scipy is imported here, not with the
+    package: it costs a command-line call ~1 s and only the reference solvers use it)."""
+    import scipy.sparse
+
     n = Dg.shape[0]
     (dr, dc), (ur, uc), (lr, lc) = _block_indices(n)
     rows = np.concatenate([dr.ravel(), ur.ravel(), lr.ravel()])
@@ -79,6 +80,8 @@ class BandedLU(LinearSolver):
     name = "banded"
 
     def solve(self, system: ChainSystem) -> ChainSolution:
+        import scipy.linalg
+
         Dg, Lo, Up, b = assemble_dense_blocks(system)
         x = scipy.linalg.solve_banded((BW, BW), to_banded(Dg, Lo, Up), b.ravel(),
                                       check_finite=False)
@@ -89,6 +92,8 @@ class SparseLU(LinearSolver):
     name = "sparse"
 
     def solve(self, system: ChainSystem) -> ChainSolution:
+        import scipy.sparse.linalg
+
         Dg, Lo, Up, b = assemble_dense_blocks(system)
         x = scipy.sparse.linalg.spsolve(to_sparse(Dg, Lo, Up), b.ravel())
         return finish(system, np.asarray(x).reshape(-1, 6))
