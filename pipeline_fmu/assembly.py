@@ -503,15 +503,12 @@ def assemble(la, ends, tg, r, R, vel, acc, t, mode, coef, w_sub, T, ws) -> None:
             else:
                 for i in range(12):
                     s.Qv[i] = 0.0
+            # M qdd without the matrix in both modes: the residual is the same to the bit
+            # with or without the iteration matrix (the time step takes its first
+            # residual from the assembly that builds the matrix)
             if tangent:
                 rotated_mass(la.M0[k], Ri, M)
-                for i in range(12):
-                    a_i = 0.0
-                    for j in range(12):
-                        a_i += M[i, j] * qdd[j]
-                    y[i] = a_i
-            else:
-                rotated_mass_apply(la.M0[k], Ri, qdd, y, s.inertia)
+            rotated_mass_apply(la.M0[k], Ri, qdd, y, s.inertia)
             for i in range(12):
                 Fb[i] = s.Qv[i] + gk[i] - Q[i] + y[i]
             if ray_a > 0.0:
@@ -526,14 +523,15 @@ def assemble(la, ends, tg, r, R, vel, acc, t, mode, coef, w_sub, T, ws) -> None:
                 _rayleigh_stiffness_add(s.body.B, L, p[1], p[2], p[3], p[4], ray_b, qd,
                                         tangent, s.body.HB, y, Fb, C)
             if tangent:
+                Kd = Keff if planar else ws.Kb[k]
                 for i in range(12):
                     for j in range(12):
-                        Keff[i, j] = (cK * (Kt[i, j] + K[i, j]) + cC * C[i, j]
-                                      + cM * M[i, j])
+                        Kd[i, j] = (cK * (Kt[i, j] + K[i, j]) + cC * C[i, j]
+                                    + cM * M[i, j])
         if tangent:
             if planar:
                 reduce_body(Keff, Fb, T, ws.Kr[k], s.rr)
-            else:
+            elif static:
                 Kb = ws.Kb[k]
                 for i in range(12):
                     for j in range(12):

@@ -219,12 +219,12 @@ def _mtv(A, x, out):
 @njit(cache=True)
 def _jinv_apply(psi, a, x, out):
     """out = J^-1(psi) x = x - psi x x / 2 + a psi x (psi x x) (J^-1 of rotations.py)."""
-    c1 = np.empty(3)
-    c2 = np.empty(3)
-    _cross(psi, x, c1)
-    _cross(psi, c1, c2)
-    for i in range(3):
-        out[i] = x[i] - 0.5 * c1[i] + a * c2[i]
+    c0 = psi[1] * x[2] - psi[2] * x[1]  # psi x x, then psi x (psi x x), in scalars
+    c1 = psi[2] * x[0] - psi[0] * x[2]
+    c2 = psi[0] * x[1] - psi[1] * x[0]
+    out[0] = x[0] - 0.5 * c0 + a * (psi[1] * c2 - psi[2] * c1)
+    out[1] = x[1] - 0.5 * c1 + a * (psi[2] * c0 - psi[0] * c2)
+    out[2] = x[2] - 0.5 * c2 + a * (psi[0] * c1 - psi[1] * c0)
 
 
 @njit(cache=True)

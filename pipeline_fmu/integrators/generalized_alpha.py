@@ -282,13 +282,11 @@ def _evaluate(la, ends, tg, r0, R0, vn, qn, an, h, t1, st, T, r, R, v, q, a, ws,
 
 
 @njit(cache=True)
-def _factor(la, ends, tg, r, R, v, q, t1, cK, cC, cM, st, T, ws, nw) -> int:
-    """Assemble the iteration matrix at (r, R, v, q) and factor it (with the end bases at
-    this configuration, kept in nw.E0 / nw.EN for the solves that reuse it). Returns a
-    status code."""
-    planar = st.solver == SOLVER_PLANAR
+def _assemble_tangent(la, ends, tg, r, R, v, q, t1, cK, cC, cM, st, T, ws, nw) -> None:
+    """Assemble the residual and the iteration matrix at (r, R, v, q) into ws (the
+    residual is the same, to the bit, as without the matrix)."""
     nw.mode[M_TANGENT] = 1
-    nw.mode[M_PLANAR] = 1 if planar else 0
+    nw.mode[M_PLANAR] = 1 if st.solver == SOLVER_PLANAR else 0
     nw.coef[C_K] = cK
     nw.coef[C_C] = cC
     nw.coef[C_M] = cM
@@ -297,6 +295,17 @@ def _factor(la, ends, tg, r, R, v, q, t1, cK, cC, cM, st, T, ws, nw) -> int:
     nw.coef[C_C] = 0.0
     nw.coef[C_M] = 0.0
     nw.info[I_EVALUATIONS] += 1.0
+
+
+@njit(cache=True)
+def _factor(la, ends, tg, r, R, v, q, t1, cK, cC, cM, st, T, ws, nw, assembled) -> int:
+    """Assemble the iteration matrix at (r, R, v, q) (unless ``assembled``: ws holds it
+    already, from :func:`_assemble_tangent` at this iterate) and factor it (with the end
+    bases at this configuration, kept in nw.E0 / nw.EN for the solves that reuse it).
+    Returns a status code."""
+    planar = st.solver == SOLVER_PLANAR
+    if not assembled:
+        _assemble_tangent(la, ends, tg, r, R, v, q, t1, cK, cC, cM, st, T, ws, nw)
     nw.info[I_FACTORISATIONS] += 1.0
     n = r.shape[0]
     for e in range(2):
@@ -465,10 +474,16 @@ def ga_newton(la, ends, tg, r0, R0, vn, qn, an, t0, h, st, T, ws, nw, r1, R1, v1
         for i in range(3):
             ra[k, i] = r0[k, i] + nw.d[k, i]
         rotate_to(R0[k], nw.d[k, 3:], 1.0, nw.E3, Ra[k])
-    norm = _evaluate(la, ends, tg, r0, R0, vn, qn, an, h, t1, st, T, ra, Ra, va, qa, aa, ws,
-                     nw)
     cK, cC = 1.0, gamma / (h * beta)
     cM = (1.0 - am) / ((1.0 - af) * h * h * beta)
+    # the first iteration always factors at the predictor: its residual comes with the
+    # iteration matrix in one assembly
+    _kinematics(r0, R0, vn, qn, an, h, st, ends, tg, ra, Ra, va, qa, aa, nw)
+    _assemble_tangent(la, ends, tg, ra, Ra, va, qa, t1, cK, cC, cM, st, T, ws, nw)
+    norm = _free_norm(ws.res, Ra, ends, tg, st, nw)
+    if not np.isfinite(norm):
+        norm = np.inf
+    assembled = True  # ws holds the iteration matrix at the current iterate
     status = NO_CONVERGENCE
     iterations = st.max_iterations
     refresh = True
@@ -485,7 +500,8 @@ def ga_newton(la, ends, tg, r0, R0, vn, qn, an, t0, h, st, T, ws, nw, r1, R1, v1
             break
         fresh = refresh or st.newton == NEWTON_FULL
         if fresh:
-            s = _factor(la, ends, tg, ra, Ra, va, qa, t1, cK, cC, cM, st, T, ws, nw)
+            s = _factor(la, ends, tg, ra, Ra, va, qa, t1, cK, cC, cM, st, T, ws, nw,
+                        assembled)
             if s != OK:
                 status = s
                 iterations = it
@@ -515,6 +531,7 @@ def ga_newton(la, ends, tg, r0, R0, vn, qn, an, t0, h, st, T, ws, nw, r1, R1, v1
             nw.steps[it - 1] = -used if fresh else used
         if used < 1.0 or not (trial <= REFRESH_RATIO * norm):
             refresh = True
+        assembled = False
         ra, rb = rb, ra
         Ra, Rb = Rb, Ra
         va, vb = vb, va
@@ -563,6 +580,70 @@ def ga_newton(la, ends, tg, r0, R0, vn, qn, an, t0, h, st, T, ws, nw, r1, R1, v1
                 q1[k, i] = qa[k, i]
                 a1[k, i] = aa[k, i]
     return status
+
+
+@njit(cache=True)
+def newton_iterations_at(la, ends, tg, r0, R0, vn, qn, an, t0, h, st, ws, nw,
+                         repeats) -> float:
+    """``repeats`` full Newton iterations (3-D Riccati) of the step (t0, h) from the state
+    (r0, R0, vn, qn, an), all at the step's predictor and none accepted, so that each
+    repeat does the same work: assemble the residual and c_K K + c_C C + c_M M, factor,
+    solve, update on SO(3) into the trial configuration, the GA kinematics and the
+    residual there. The unit of examples/bench_iteration.py (timed compiled, flops
+    counted by running the same source uncompiled). Returns the last trial's free norm."""
+    am, af, gamma, beta = st.am, st.af, st.gamma, st.beta
+    n = r0.shape[0]
+    nb = n - 1
+    t1 = t0 + h
+    ra, Ra, va, qa, aa = nw.r_a, nw.R_a, nw.v_a, nw.q_a, nw.a_a
+    rb, Rb, vb, qb, ab = nw.r_b, nw.R_b, nw.v_b, nw.q_b, nw.a_b
+    for k in range(n):
+        for i in range(6):
+            a_pred = (af * qn[k, i] - am * an[k, i] + (1.0 - af) * qn[k, i]) / (1.0 - am)
+            nw.d[k, i] = h * vn[k, i] + h * h * ((0.5 - beta) * an[k, i] + beta * a_pred)
+        for i in range(3):
+            ra[k, i] = r0[k, i] + nw.d[k, i]
+        rotate_to(R0[k], nw.d[k, 3:], 1.0, nw.E3, Ra[k])
+    _kinematics(r0, R0, vn, qn, an, h, st, ends, tg, ra, Ra, va, qa, aa, nw)
+    cK, cC = 1.0, gamma / (h * beta)
+    cM = (1.0 - am) / ((1.0 - af) * h * h * beta)
+    norm = 0.0
+    T = nw.E0r  # unused by the 3-D assembly
+    for _ in range(repeats):
+        nw.mode[M_TANGENT] = 1
+        nw.mode[M_PLANAR] = 0
+        nw.coef[C_K] = cK
+        nw.coef[C_C] = cC
+        nw.coef[C_M] = cM
+        assemble(la, ends, tg, ra, Ra, va, qa, t1, nw.mode, nw.coef, la.w_sub, T, ws)
+        for e in range(2):
+            end_basis_to(ends, tg, nw.index[e], Ra[0 if e == 0 else n - 1],
+                         nw.E0 if e == 0 else nw.EN)
+        riccati_factor(ws.Kb, ws.Sn, 6, nw.E0, ends.fix[0], nw.EN, ends.fix[1], nw.fac)
+        for e in range(2):
+            k = 0 if e == 0 else n - 1
+            end_steps_to(ends, tg, nw.index[e], ra[k], Ra[k], nw.E0 if e == 0 else nw.EN,
+                         nw.M3, nw.v6, nw.val0 if e == 0 else nw.valN)
+        for k in range(nb):
+            for i in range(12):
+                nw.rb[k, i] = -ws.Fb[k, i]
+        for k in range(n):
+            for i in range(6):
+                nw.sn[k, i] = -ws.Fn[k, i]
+        riccati_solve(ws.Kb, ws.Sn, nw.rb, nw.sn, 6, nw.E0, ends.fix[0], nw.val0, nw.EN,
+                      ends.fix[1], nw.valN, nw.fac, nw.d)
+        for k in range(n):
+            for i in range(3):
+                rb[k, i] = ra[k, i] + nw.d[k, i]
+            rotate_to(Ra[k], nw.d[k, 3:], 1.0, nw.E3, Rb[k])
+        _kinematics(r0, R0, vn, qn, an, h, st, ends, tg, rb, Rb, vb, qb, ab, nw)
+        nw.mode[M_TANGENT] = 0
+        assemble(la, ends, tg, rb, Rb, vb, qb, t1, nw.mode, nw.coef, la.w_sub, T, ws)
+        norm = _free_norm(ws.res, Rb, ends, tg, st, nw)
+    nw.coef[C_K] = 1.0
+    nw.coef[C_C] = 0.0
+    nw.coef[C_M] = 0.0
+    return norm
 
 
 # ----------------------------------------------------------------------------------------
