@@ -634,7 +634,7 @@ def assemble(la, ends, tg, r, R, vel, acc, t, mode, coef, w_sub, T, ws) -> None:
             ws.res[k, i] = acc_i
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _rayleigh_stiffness_add(B, L, EA, EIy, EIz, GJ, b, qd, tangent, KB, y, Fb, C) -> None:
     """Rayleigh stiffness damping of one body: Fb += b B^T K_e B qd and, with ``tangent``,
     C += b B^T K_e B (K_e: the clamped-free stiffness with EA/L, no bowing; it acts on the

@@ -135,7 +135,7 @@ def body_scratch() -> BodyScratch:
                        np.empty((3, 3)))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def body_internal(ri, Ri, rj, Rj, L, EA, EIy, EIz, GJ, tangent, need_B, s, g, Kt):
     """Internal force g (12) of one body and, if ``tangent``, its tangent Kt (12x12),
     written into ``g`` and ``Kt``; the modal force f = dV/dq_e (6, local: [n; m], the force

@@ -114,7 +114,7 @@ def chain_inertia(r, R, v, w, L, m, ma, qv):
     return M, Qv
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def node_rotary_inertia(Rk, wk, Jl, qv, J, gyro):
     """Lumped rotary inertia of one node: J = R diag(Jl) R^T (3,3) and the gyroscopic
     moment w x (J w) (3,; zero unless ``qv``), written into ``J`` and ``gyro``. Jl (3,) in
@@ -183,7 +183,7 @@ def reference_mass(L: float, m: float, ma: float) -> np.ndarray:
     return M
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _cross(a, b, out):
     out[0] = a[1] * b[2] - a[2] * b[1]
     out[1] = a[2] * b[0] - a[0] * b[2]
@@ -209,14 +209,14 @@ def _mv(A, x, out):
         out[i] = A[i, 0] * x[0] + A[i, 1] * x[1] + A[i, 2] * x[2]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _mtv(A, x, out):
     """out = A^T x for 3x3 A."""
     for i in range(3):
         out[i] = A[0, i] * x[0] + A[1, i] * x[1] + A[2, i] * x[2]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _jinv_apply(psi, a, x, out):
     """out = J^-1(psi) x = x - psi x x / 2 + a psi x (psi x x) (J^-1 of rotations.py)."""
     c0 = psi[1] * x[2] - psi[2] * x[1]  # psi x x, then psi x (psi x x), in scalars
@@ -227,7 +227,7 @@ def _jinv_apply(psi, a, x, out):
     out[2] = x[2] - 0.5 * c2 + a * (psi[0] * c1 - psi[1] * c0)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _shape_apply(s, L, x, out):
     """out = Psi(s) x for the 3x6 mode shapes of :func:`mode_shapes`."""
     H1 = 3.0 * s * s - 2.0 * s ** 3
@@ -269,7 +269,7 @@ def inertia_scratch() -> InertiaScratch:
                           v3(), v3(), np.empty(12), np.empty(12), np.empty(12))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def rotated_mass(M0k, Ri, M):
     """M (12x12) = [R_i] M0 [R_i]^T block by block (3x3): R_i (M0_ab R_i^T), the paper's
     eq. 25 (M0 from :func:`reference_mass`)."""
@@ -293,7 +293,7 @@ def rotated_mass(M0k, Ri, M):
                     M[3 * a + i, 3 * b + j] = Ri[i, 0] * c0 + Ri[i, 1] * c1 + Ri[i, 2] * c2
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def rotated_mass_apply(M0k, Ri, x, out, s):
     """out (12) = [R_i] M0 [R_i]^T x without forming the matrix (3 small products)."""
     y = s.y
@@ -311,7 +311,7 @@ def rotated_mass_apply(M0k, Ri, x, out, s):
             out[3 * a + i] = Ri[i, 0] * z[3 * a] + Ri[i, 1] * z[3 * a + 1] + Ri[i, 2] * z[3 * a + 2]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def quadratic_velocity_force(r_i, Ri, r_j, Rj, vi, wi, vj, wj, Lk, mk, mak, LgTk, s, Qv):
     """The quadratic velocity force Q_v (12, written into ``Qv``) of one body, from the
     exact acceleration field (as in :func:`body_inertia`) projected with the undeformed

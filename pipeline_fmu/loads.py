@@ -46,7 +46,7 @@ def load_scratch() -> LoadScratch:
                        np.empty(3), np.empty((3, 3)), np.empty((3, 3)), np.empty(3))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def current_at(z: float, depths: np.ndarray, vel: np.ndarray, scale: float,
                out: np.ndarray) -> None:
     """Current [m/s, global] at height z from a (depth, velocity) profile, linear in depth
@@ -80,7 +80,7 @@ def current_velocity(z: float, depths: np.ndarray, vel: np.ndarray) -> np.ndarra
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def morison_drag_to(d, v, cn, ct, Q, Jd, Jv, jac):
     """Drag force on a straight body of chord d in a flow of relative velocity v (global),
     written into Q (3). Normal: cn |v_n| v_n |d|, tangential: ct |v_t| v_t |d|, with
@@ -127,7 +127,7 @@ def morison_drag(d, v, cn, ct, Jd, Jv):
     return Q
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def spread_add(Q, K, d, Qb, Jd, tangent):
     """Pass a uniform body load Qb (total force, global) to its two nodes: add Qb/2 each and
     the consistent end moments +-(1/12) d x Qb to Q (12); with ``tangent`` and Jd = dQb/dd,
@@ -170,7 +170,7 @@ def spread_add(Q, K, d, Qb, Jd, tangent):
             K[9 + i, 6 + j] += dM
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def line_load_body(d, zmid, w, L, D, cdn, cdt, rho, cur_depths, cur_vel, scale, tangent, s,
                    Q, K):
     """Weight (w per length, N/m, along -z) and the steady current's drag (where rho > 0
@@ -254,7 +254,7 @@ def ramp_slope(pen: float) -> float:
     return 1.0 / d
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def seabed_body(zi, zj, vzi, vzj, d, L, D, z_bed, k_bed, c_bed, tangent, Q, K, C):
     """Normal seabed reaction on one body (node heights zi, zj and vertical velocities
     vzi, vzj; chord d), distributed over the body (MoorDyn's convention for the intensity:
@@ -340,14 +340,14 @@ def seabed_contact(r, v, L, D, z_bed, k_bed, c_bed):
     return Q, K, C
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def wetted_fraction(zi: float, zj: float) -> float:
     """Share of a body (node heights zi, zj [m]) that the hydrodynamic loads act on: 1 when
     its chord midpoint is at or below the mean water level, else 0."""
     return 1.0 if 0.5 * (zi + zj) <= 0.0 else 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def hydro_body(d, vi, vj, uw, aw, zmid, wet, L, D, cdn, cdt, ca, rho, cur_depths, cur_vel,
                cur_scale, drag_on, tangent, s, Q, K, C):
     """Morison loads on one body (chord d, midpoint height zmid, wetted fraction ``wet``)
@@ -439,7 +439,7 @@ def hydro_loads(r, v, uw, aw, L, D, cdn, cdt, ca, rho, cur_depths, cur_vel, drag
     return Q, K, C
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def friction_node(r, v, R, node_D, node_len, z_bed, k_bed, c_bed, mu_ax, mu_lat, v_slip,
                   tangent, Q, K, C):
     """Coulomb friction of the seabed on one node (position r, velocity v (3,), frame R),

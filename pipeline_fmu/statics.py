@@ -255,7 +255,7 @@ def solve_statics(scene: Scene, bodies: int | None = None, init: str | None = No
     unknowns per node (:mod:`pipeline_fmu.plane`; the result's ``planar`` says which).
     Raises :class:`StaticsConvergenceError` with the residual history when Newton fails.
     """
-    ensure_compiled()  # numba's first-use compilation is not solve time
+    ensure_compiled(dynamics=False)  # numba's first-use compilation is not solve time
     t0 = time.perf_counter()
     model = build_line(scene, bodies)
     st = scene.statics

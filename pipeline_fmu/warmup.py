@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-_state = {"done": False, "seconds": 0.0}
+_state = {"done": set(), "seconds": 0.0}  # the scopes loaded in this process
 PACKAGE = Path(__file__).resolve().parent
 STAMP = PACKAGE / "__pycache__" / "numba-sources.sha256"
 CACHE_SUFFIXES = (".nbi", ".nbc")
@@ -101,7 +101,7 @@ def _tiny_scene(planar: str):
                  statics=StaticsSettings(), dynamics=DynamicsSettings(time_step=0.1))
 
 
-def _exercise() -> None:
+def _exercise(dynamics: bool) -> None:
     from .motion import regular_heave
     from .simulation import simulate
     from .statics import solve_statics
@@ -111,29 +111,38 @@ def _exercise() -> None:
     for planar in ("on", "off"):
         scene = _tiny_scene(planar)
         st = solve_statics(scene)
-        res = simulate(scene, motion, 0.3, statics=st)
-        assert np.all(np.isfinite(res.tension))
+        if dynamics:
+            res = simulate(scene, motion, 0.3, statics=st)
+            assert np.all(np.isfinite(res.tension))
 
 
-def ensure_compiled(quiet: bool = False) -> float:
+def ensure_compiled(quiet: bool = False, dynamics: bool = True) -> float:
     """Compile (first use on this machine) or load (later) the kernels, once per process;
-    returns the seconds it took (0 when already done in this process)."""
-    if _state["done"]:
+    returns the seconds it took (0 when already done in this process). ``dynamics=False``
+    (the statics): only the kernels of the statics, so that a statics call does not load
+    the time step's (the larger part: ~1 s of a command-line call). The first call of a
+    process also checks the cache against the sources (:func:`drop_stale_cache`)."""
+    want = ("statics", "dynamics") if dynamics else ("statics",)
+    todo = [w for w in want if w not in _state["done"]]
+    if not todo:
         return 0.0
-    _state["done"] = True  # the exercise itself calls the solvers that call this
-    dropped = drop_stale_cache()
+    first = not _state["done"]
+    # marked before the exercise: the exercise itself calls the solvers that call this
+    _state["done"].update(todo)
+    dropped = drop_stale_cache() if first else False
     cold = dropped or _cache_is_cold()
     if cold and not quiet:
         print("pipeline_fmu: compiling the numba kernels (first use on this machine, a few "
               "minutes; `make` does this once at set-up) ...", file=sys.stderr, flush=True)
     t0 = time.perf_counter()
-    _exercise()
+    _exercise("dynamics" in todo)
     _write_stamp()
-    _state["seconds"] = time.perf_counter() - t0
+    seconds = time.perf_counter() - t0
+    _state["seconds"] += seconds
     if cold and not quiet:
-        print(f"pipeline_fmu: kernels compiled in {_state['seconds']:.0f} s; later runs "
+        print(f"pipeline_fmu: kernels compiled in {seconds:.0f} s; later runs "
               "load them from numba's cache", file=sys.stderr, flush=True)
-    return _state["seconds"]
+    return seconds
 
 
 def main() -> int:

@@ -112,7 +112,7 @@ def dispersion_residual(omega, k, depth: float, g: float = G) -> np.ndarray:
 # Kinematics kernel
 # ----------------------------------------------------------------------------------------
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def water_kinematics_at(x, y, z, t, amplitude, omega, k, cos_dir, sin_dir, phase, depth,
                         vel, acc):
     """Velocity and acceleration (3,) at one point (x, y, z) and time t, written into

@@ -59,7 +59,7 @@ def plane_basis(normal: np.ndarray) -> np.ndarray:
     return T
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def reduce_body(K, r, T, Kr, rr):
     """Kr (6,6) = Tb^T K Tb and rr (6,) = Tb^T r for one body, Tb = diag(T, T); the zeros
     of T (each column has at most two non-zero rows) are skipped; allocation-free."""
@@ -83,7 +83,7 @@ def reduce_body(K, r, T, Kr, rr):
                     Kr[3 * bi + a, 3 * bj + c] = acc
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def reduce_node(S, s, T, Sr, sr):
     """Sr (3,3) = T^T S T and sr (3,) = T^T s for one node."""
     for a in range(3):
