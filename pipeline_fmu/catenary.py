@@ -40,7 +40,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from .roots import brentq
 
 __all__ = ["ideal_catenary_profile", "CatenaryState", "CatenaryLine", "solve_catenary", "SEABED_TOL"]
 
@@ -125,6 +124,8 @@ def _end(L: float, H: float, V_top: float, w: float, c: float) -> tuple[float, f
 
 # ----------------------------------------------------------------------------- root finding
 def _root(f, lo: float, hi: float, xtol: float) -> float:
+    from scipy.optimize import brentq  # here: the import costs a command-line call ~0.8 s
+
     return brentq(f, lo, hi, xtol=xtol, rtol=4.0 * np.finfo(float).eps, maxiter=500)
 
 

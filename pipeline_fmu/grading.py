@@ -87,7 +87,6 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-from .roots import brentq
 
 from .catenary import solve_catenary
 from .scene import DEFAULT_BODIES, Scene, SceneError, _distribute
@@ -265,6 +264,8 @@ def _clipped(M: np.ndarray, dx: float, n: int, h_min: float | None,
         lo -= 1.0
     while psi(hi) > 0.0:  # psi(+inf) = aL - 1 < 0
         hi += 1.0
+    from scipy.optimize import brentq  # here: the import costs a command-line call ~0.8 s
+
     t = brentq(psi, lo, hi, xtol=1e-14, rtol=4 * np.finfo(float).eps, maxiter=500)
     return np.clip(M, a * math.exp(t), b * math.exp(t))
 

@@ -23,6 +23,7 @@ from .chain import line_outputs, touchdown_arc_length
 from .dynamics import DynamicModel, DynamicOptions
 from .integrators import EndTarget, GeneralizedAlpha, StepFailure, StepInfo, make_integrator
 from .integrators.advance import NO_TOUCHDOWN, advance_kernel
+from .integrators.generalized_alpha import ga_newton
 from .line import build_line
 from .limits import run_size_problem
 from .motion import MotionError, TopMotion, TopState
@@ -33,9 +34,26 @@ from .state import Configuration, MotionState
 from .statics import solve_statics
 from .tmm import get_solver
 from .tmm.planar import NotPlanarError
-from .warmup import ensure_compiled
+from .kernel_cache import begin, end, tiny_motion, tiny_scene
 
 
+
+
+def compile_dynamics(quiet: bool = False) -> None:
+    """Compile (first use on this machine) or load the kernels of the time step and of
+    ``simulate``, once per process, by 0.3 s of the tiny scene of
+    :func:`pipeline_fmu.kernel_cache.tiny_scene` planar and in 3-D (:class:`Simulation`
+    calls this before anything is timed)."""
+    t0 = begin("dynamics", ga_newton, quiet)
+    if t0 is None:
+        return
+    motion = tiny_motion()
+    for planar in ("on", "off"):
+        scene = tiny_scene(planar)
+        res = simulate(scene, motion, 0.3, statics=solve_statics(scene))
+        if not np.all(np.isfinite(res.tension)):
+            raise RuntimeError("the warm-up run of the time step gave non-finite tensions")
+    end("dynamics", t0)
 
 
 class Simulation:
@@ -56,7 +74,7 @@ class Simulation:
                  statics: StaticResult | None = None, vessel_attitude=(0.0, 0.0, 0.0),
                  planar: str | None = None, motion: TopMotion | None = None,
                  newton: str = "modified"):
-        ensure_compiled()  # numba's first-use compilation is not step time
+        compile_dynamics()  # numba's first-use compilation is not step time
         dyn_set = scene.dynamics
         self.scene = scene
         self.model = build_line(scene, bodies)

@@ -24,7 +24,8 @@ from .results import StaticResult
 from .scene import Scene
 from .start import Start, start_configuration
 from .tmm import LinearSolver
-from .warmup import ensure_compiled
+from .assembly import assemble
+from .kernel_cache import begin, end, tiny_scene
 
 
 class StaticsConvergenceError(RuntimeError):
@@ -241,6 +242,18 @@ def equilibrium_result(model: LineModel, cfg: Configuration, terms: StaticTerms,
     )
 
 
+def compile_statics(quiet: bool = False) -> None:
+    """Compile (first use on this machine) or load the statics' kernels, once per process,
+    by solving the tiny scene of :func:`pipeline_fmu.kernel_cache.tiny_scene` planar and in
+    3-D (:func:`solve_statics` calls this before it starts its clock)."""
+    t0 = begin("statics", assemble, quiet)
+    if t0 is None:
+        return
+    for planar in ("on", "off"):
+        solve_statics(tiny_scene(planar))
+    end("statics", t0)
+
+
 def solve_statics(scene: Scene, bodies: int | None = None, init: str | None = None,
                   increments: int | None = None, solver: str | LinearSolver = "riccati",
                   record_increments: bool = False, cutbacks: int | None = None,
@@ -255,7 +268,7 @@ def solve_statics(scene: Scene, bodies: int | None = None, init: str | None = No
     unknowns per node (:mod:`pipeline_fmu.plane`; the result's ``planar`` says which).
     Raises :class:`StaticsConvergenceError` with the residual history when Newton fails.
     """
-    ensure_compiled(dynamics=False)  # numba's first-use compilation is not solve time
+    compile_statics()  # numba's first-use compilation is not solve time
     t0 = time.perf_counter()
     model = build_line(scene, bodies)
     st = scene.statics
