@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import ChainSolution, ChainSystem, LinearSolver
-from .riccati import finish
+from .base import ChainSystem, LinearSolver
+from .solution import ChainSolution
 
 BW = 11  # half-bandwidth of a block-tridiagonal matrix with 6x6 blocks
 
@@ -85,7 +85,7 @@ class BandedLU(LinearSolver):
         Dg, Lo, Up, b = assemble_dense_blocks(system)
         x = scipy.linalg.solve_banded((BW, BW), to_banded(Dg, Lo, Up), b.ravel(),
                                       check_finite=False)
-        return finish(system, x.reshape(-1, 6))
+        return ChainSolution(system, x.reshape(-1, 6))
 
 
 class SparseLU(LinearSolver):
@@ -96,4 +96,4 @@ class SparseLU(LinearSolver):
 
         Dg, Lo, Up, b = assemble_dense_blocks(system)
         x = scipy.sparse.linalg.spsolve(to_sparse(Dg, Lo, Up), b.ravel())
-        return finish(system, np.asarray(x).reshape(-1, 6))
+        return ChainSolution(system, np.asarray(x).reshape(-1, 6))
