@@ -7,11 +7,9 @@ import pytest
 
 from pipeline_fmu.import_graph import import_graph, strongly_connected
 
-# the statics and the simulation call warmup.ensure_compiled, which runs a tiny statics and
-# simulation to compile their kernels; these files belong to the compiled-step work (perf
-# branch) and are restructured with the hot path. Listed so that no *other* cycle can
-# appear, and so that this entry must go when the cycle does.
-KNOWN_CYCLES = [{"pipeline_fmu.simulation", "pipeline_fmu.statics", "pipeline_fmu.warmup"}]
+# none: the warm-up's cycle (statics / simulation <-> warmup) went with kernel_cache.py;
+# an entry here must go when its cycle does
+KNOWN_CYCLES: list[set[str]] = []
 
 
 @pytest.fixture(scope="module")
