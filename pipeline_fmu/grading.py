@@ -88,7 +88,6 @@ from functools import lru_cache
 from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.optimize import brentq
 
 from .catenary import solve_catenary
 from .errors import SceneError
@@ -273,6 +272,8 @@ def _clipped(M: np.ndarray, dx: float, n: int, h_min: float | None,
         lo -= 1.0
     while psi(hi) > 0.0:  # psi(+inf) = aL - 1 < 0
         hi += 1.0
+    from scipy.optimize import brentq  # here: the import costs a command-line call ~0.8 s
+
     t = brentq(psi, lo, hi, xtol=1e-14, rtol=4 * np.finfo(float).eps, maxiter=500)
     return np.clip(M, a * math.exp(t), b * math.exp(t))
 
