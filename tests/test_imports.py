@@ -26,8 +26,8 @@ def test_the_graph_sees_the_package(graph):
     assert "pipeline_fmu.simulation" in edges["pipeline_fmu.warmup"]  # one inside a function
     assert "pipeline_fmu.scene" not in edges["pipeline_fmu.grading"]  # under TYPE_CHECKING
     assert "matplotlib" in graph.external["pipeline_fmu.plotting"]
-    assert "numpy" in graph.external["pipeline_fmu.scene"]
-    assert "tomllib" not in graph.external["pipeline_fmu.scene"]  # the standard library
+    assert "numpy" in graph.external["pipeline_fmu.scene.model"]
+    assert "tomllib" not in graph.external["pipeline_fmu.scene.parse"]  # the standard library
 
 
 def test_a_cycle_is_found():
