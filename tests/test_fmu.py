@@ -308,9 +308,9 @@ def test_fmu_bundles_only_the_runtime(small_fmu):
                    if n.startswith("resources/") and n.endswith(".py")}
     package = {n[len("resources/pipeline_fmu/"):] for n in sources
                if n.startswith("resources/pipeline_fmu/")}
-    assert {"scene.py", "simulation.py", "statics.py", "fmu/slave.py", "fmu/variables.py",
-            "tmm/riccati.py", "integrators/generalized_alpha.py"} <= package
-    for left_out in ("tuning.py", "cli.py", "plotting.py", "peer_moordyn.py", "progress.py",
+    assert {"scene/__init__.py", "scene/parse.py", "simulation.py", "statics.py", "fmu/slave.py",
+            "fmu/variables.py", "tmm/riccati.py", "integrators/generalized_alpha.py"} <= package
+    for left_out in ("tuning/__init__.py", "cli.py", "plotting.py", "peer_moordyn.py", "progress.py",
                      "fmu/build.py", "sweep/study.py", "io/moordyn_deck.py"):
         assert left_out not in package, left_out
     assert not [n for n in package if n.startswith("fmu/templates/")]
