@@ -42,7 +42,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .scene import STRETCHING_ALIASES, STRETCHING_METHODS
+from .scene.model import STRETCHING_ALIASES, STRETCHING_METHODS
 
 STRETCH_NONE, STRETCH_VERTICAL, STRETCH_WHEELER = 0, 1, 2
 # the scene's names (pipeline_fmu.scene.STRETCHING_METHODS) in code order
