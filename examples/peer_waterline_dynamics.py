@@ -74,7 +74,8 @@ OURS = [(20, 0.05), (40, 0.05), (80, 0.025)]  # bodies, dt [s]; the last is the 
 MOORDYN = [(50, 4e-4), (100, 2e-4), (200, 2e-4)]  # segments, dtM [s]; the last is finest
 FIELDS = ["code", "label", "setting", "resolution", "dt", "wall_s", "static_kN", "min_kN",
           "max_kN", "mean_kN", "mean_out_kN", "mean_in_kN", "diff_out_kN", "diff_out_pct",
-          "diff_in_kN", "diff_in_pct"]
+          "diff_in_kN", "diff_in_pct",
+          "worst_out_kN", "worst_out_pct"]
 
 
 def model_label() -> str:
@@ -174,8 +175,10 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--quick", action="store_true", help="coarsest settings only (smoke run)")
     p.add_argument("--recompute-moordyn", action="store_true")
+    p.add_argument("--label", choices=("before", "after"), default=None,
+                   help="label of our rows (default: 'after' if pipeline_fmu.waterline exists)")
     a = p.parse_args(argv)
-    label = model_label()
+    label = a.label or model_label()
     motion = heave_through_surface()
     old = read_rows(OUT_CSV)
     series_old = read_series(SERIES_CSV)
@@ -197,9 +200,15 @@ def main(argv=None) -> int:
             md_rows.append(row)
         series["moordyn"] = np.interp(grid, t, T)
     ours_rows = []
+    _, out_mask, _ = phases(grid, series["z_top"])
     for b, dt in OURS[:1] if a.quick else OURS:
         row, t, T = run_ours(motion, b, dt)
         row["label"] = label
+        # the largest shortfall against MoorDyn's finest run while the top is out
+        d = np.interp(grid, t, T) - series["moordyn"]
+        k = int(np.argmin(np.where(out_mask, d, np.inf)))
+        row["worst_out_kN"] = d[k] / 1e3
+        row["worst_out_pct"] = 100.0 * d[k] / series["moordyn"][k]
         print(f"ours ({label}) {row['setting']}: {row['wall_s']:.1f} s", flush=True)
         ours_rows.append(row)
     series[f"ours_{label}"] = np.interp(grid, t, T)
@@ -212,26 +221,30 @@ def main(argv=None) -> int:
             r[f"diff_{ph}_kN"] = d if r["code"] == "ours" else math.nan
             r[f"diff_{ph}_pct"] = 100.0 * d / ref[f"mean_{ph}_kN"] if r["code"] == "ours" \
                 else math.nan
+        r.setdefault("worst_out_kN", math.nan)
+        r.setdefault("worst_out_pct", math.nan)
     print(f"\njumper_170m, top heaved from z = {Z0:g} m by {RISE:g} m (T {PERIOD:g} s), "
           f"t >= {T_FROM:g} s; top tension [kN]; out = top above the water (z > 0), "
           f"in = z < -1 m; diff = ours - MoorDyn {ref['setting']}")
     head = (f"{'code':8s} {'label':8s} {'setting':26s} {'static':>7s} {'min':>7s} {'max':>7s} "
             f"{'mean':>7s} {'mean out':>8s} {'mean in':>8s} {'diff out':>8s} {'%':>6s} "
-            f"{'diff in':>8s} {'%':>6s}")
+            f"{'diff in':>8s} {'%':>6s} {'worst out':>9s} {'%':>6s}")
     print(head)
     for r in rows:
         print(f"{r['code']:8s} {r['label']:8s} {r['setting']:26s} {fmt(r['static_kN']):>7s} "
               f"{fmt(r['min_kN']):>7s} {fmt(r['max_kN']):>7s} {fmt(r['mean_kN']):>7s} "
               f"{fmt(r['mean_out_kN']):>8s} {fmt(r['mean_in_kN']):>8s} "
               f"{fmt(r['diff_out_kN']):>8s} {fmt(r['diff_out_pct'], '.1f'):>6s} "
-              f"{fmt(r['diff_in_kN']):>8s} {fmt(r['diff_in_pct'], '.1f'):>6s}")
+              f"{fmt(r['diff_in_kN']):>8s} {fmt(r['diff_in_pct'], '.1f'):>6s} "
+              f"{fmt(r['worst_out_kN']):>9s} {fmt(r['worst_out_pct'], '.1f'):>6s}")
     OUT_CSV.parent.mkdir(parents=True, exist_ok=True)
     tmp = OUT_CSV.with_suffix(".tmp")
     with open(tmp, "w", newline="") as f:
         f.write("# examples/peer_waterline_dynamics.py: jumper_170m heaved through the surface "
                 "(see the script's docstring); tensions [kN] over t >= 20 s; wall_s = "
                 "stepping only [s]; dt = time step (MoorDyn: dtM) [s]; diff = ours - MoorDyn's "
-                "finest run (phase means)\n")
+                "finest run (phase means); worst_out = the most negative ours - MoorDyn while the top is out "
+                "(every 0.05 s)\n")
         w = csv.DictWriter(f, fieldnames=FIELDS, extrasaction="ignore")
         w.writeheader()
         for r in rows:
