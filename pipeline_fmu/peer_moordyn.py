@@ -392,6 +392,13 @@ def run_moordyn(scene, motion, duration: float, segments: int, dtM: float,
     default); with ``quiet`` MoorDyn's console output goes to ``moordyn_console.txt`` there.
     ``input_options`` are passed to :func:`write_moordyn_input`.
 
+    The coupling interval biases the top tension: the point's velocity jumps by a dt_out
+    (a the top's acceleration) at every call, and each jump launches an axial wave of
+    sqrt(EA m) a dt_out. On the riser's heave (400 segments, dtM 0.2 ms) the sampled
+    range shrinks linearly in ``dt_out``, by ~490 kN per second of it: -7.9 % at the default
+    0.05 s, -1.5 % at 0.01 s, -0.3 % at 0.002 s against h -> 0 (docs/peer_touchdown.md). Use a
+    ``dt_out`` of a few ms when MoorDyn is the reference on a stiff line.
+
     ``node_every`` > 0 also samples the line's nodes at t = 0 and after every
     ``node_every``-th interval: ``node_time`` (m,) [s], ``node_position`` (m, N+1, 3) [m]
     and ``node_curvature`` (m, N+1) [1/m], node 0 = the top (coupled) end, as ours; the
