@@ -243,8 +243,8 @@ def main(argv=None) -> int:
         f.write("# examples/peer_waterline_dynamics.py: jumper_170m heaved through the surface "
                 "(see the script's docstring); tensions [kN] over t >= 20 s; wall_s = "
                 "stepping only [s]; dt = time step (MoorDyn: dtM) [s]; diff = ours - MoorDyn's "
-                "finest run (phase means); worst_out = the most negative ours - MoorDyn while the top is out "
-                "(every 0.05 s)\n")
+                "finest run (phase means); worst_out = the most negative ours - MoorDyn "
+                "while the top is out (every 0.05 s)\n")
         w = csv.DictWriter(f, fieldnames=FIELDS, extrasaction="ignore")
         w.writeheader()
         for r in rows:
