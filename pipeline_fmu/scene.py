@@ -37,6 +37,11 @@ if TYPE_CHECKING:
 END_TYPES = ("clamped", "pinned", "flexjoint", "tensioner", "free")
 STARTS = ("catenary", "straight")
 WAVE_TYPES = ("regular", "jonswap")
+# wave kinematics above the mean water level (pipeline_fmu.stretching, DNV-RP-C205 3.3.3),
+# the issue's names: "vertical" = linear extrapolation from z = 0 ("extrapolation" is
+# accepted for it, DNV's name; DNV's "vertical stretching" is "none" here)
+STRETCHING_METHODS = ("none", "vertical", "wheeler")
+STRETCHING_ALIASES = {"extrapolation": "vertical"}
 INTEGRATORS = ("generalized-alpha", "explicit")
 
 
@@ -61,6 +66,10 @@ class Environment:
     current_depths: tuple[float, ...] = ()
     current_velocities: tuple[tuple[float, float, float], ...] = ()
     seabed: Seabed | None = None  # None = no seabed contact
+    # bodies near the water surface get buoyancy, added mass and hydrodynamic loads on their
+    # wetted length only, the dry weight above it (pipeline_fmu.waterline); False = every
+    # body fully submerged wherever it is (the model before issue 12)
+    partial_submergence: bool = True
 
     def current_at(self, z: np.ndarray) -> np.ndarray:
         """Current velocity [m/s] at heights z (global, z up), linear in depth, held constant
@@ -170,7 +179,8 @@ class Waves:
     with ``phase`` [rad]. ``type = "jonswap"``: a long-crested random-phase sea from the
     JONSWAP spectrum with ``height`` = Hs [m], ``period`` = Tp [s], peak enhancement
     ``gamma``, ``components`` frequencies and random ``seed``. ``direction`` [rad] is the
-    propagation direction, from +x towards +y."""
+    propagation direction, from +x towards +y. ``stretching`` continues the kinematics
+    above the mean water level (:mod:`pipeline_fmu.stretching`)."""
 
     type: str  # one of WAVE_TYPES
     height: float  # m: H (regular) or Hs (jonswap)
@@ -180,6 +190,7 @@ class Waves:
     components: int = 200  # jonswap only
     seed: int = 0  # jonswap only
     phase: float = 0.0  # rad, regular only
+    stretching: str = "none"  # one of STRETCHING_METHODS, kinematics above z = 0
 
     def field(self, depth: float, g: float = 9.81) -> WaveField:
         """The :class:`pipeline_fmu.waves.WaveField` of these waves in water of ``depth``
@@ -257,7 +268,7 @@ GEOMETRY_KEYS = ("wall_thickness", "youngs_modulus", "poisson_ratio", "steel_den
                  "contents_density", "internal_pressure", "yield_strength", "coatings",
                  "hydrodynamic_diameter", "buoyancy_modules")  # see pipeline_fmu.linetype
 DIRECT_KEYS = ("EA", "EI", "GJ", "mass_per_length", "buoyancy_diameter")
-WATER_ONLY_KEYS = ("water_depth", "water_density", "current", "seabed")
+WATER_ONLY_KEYS = ("water_depth", "water_density", "current", "seabed", "partial_submergence")
 REGULAR_WAVE_KEYS = ("height", "period", "phase")
 JONSWAP_WAVE_KEYS = ("significant_height", "peak_period", "gamma", "components", "seed")
 GAMMA_RANGE = (1.0, 7.0)  # DNV-RP-C205 range, where 1 - 0.287 ln(gamma) normalises well
@@ -278,7 +289,7 @@ ALLOWED_KEYS: dict[str, tuple[str, ...]] = {
     "discretisation": ("bodies", "max_body_length", "grading", "min_body_length", "planar"),
     "statics": ("start", "increments", "force_tolerance", "displacement_tolerance",
                 "max_iterations", "cutbacks"),
-    "waves": ("type",) + REGULAR_WAVE_KEYS + JONSWAP_WAVE_KEYS + ("direction",),
+    "waves": ("type",) + REGULAR_WAVE_KEYS + JONSWAP_WAVE_KEYS + ("direction", "stretching"),
     "dynamics": ("integrator", "time_step", "rho_inf", "rayleigh_mass", "rayleigh_stiffness",
                  "quadratic_velocity_terms", "max_newton_iterations", "newton_tolerance",
                  "max_halvings"),
@@ -546,7 +557,8 @@ def _environment(t: _Table) -> Environment:
     seabed = _seabed(seabed_table) if seabed_table is not None else None
     return Environment(gravity=gravity, medium="water", water_depth=depth,
                        water_density=density, current_depths=depths,
-                       current_velocities=velocities, seabed=seabed)
+                       current_velocities=velocities, seabed=seabed,
+                       partial_submergence=t.boolean("partial_submergence", True))
 
 
 def _current(t: _Table) -> tuple[tuple[float, ...], tuple[tuple[float, float, float], ...]]:
@@ -777,11 +789,15 @@ def _waves(t: _Table | None, env: Environment) -> Waves | None:
             t.fail(name, t.data[name], f"not used by {kind} waves (their keys are "
                    f"{', '.join(own + ('direction',))})")
     direction = math.radians(t.number("direction", 0.0))
+    if t.data.get("stretching") in STRETCHING_ALIASES:
+        t.data = {**t.data, "stretching": STRETCHING_ALIASES[t.data["stretching"]]}
+    stretching = t.choice("stretching", STRETCHING_METHODS, "none", what="stretching")
     if kind == "regular":
         what = " (regular waves need their height H and period T)"
         return Waves(type=kind, height=t.number("height", rule="positive", what=what),
                      period=t.number("period", rule="positive", what=what),
-                     direction=direction, phase=math.radians(t.number("phase", 0.0)))
+                     direction=direction, phase=math.radians(t.number("phase", 0.0)),
+                     stretching=stretching)
     d = Waves(type=kind, height=0.0, period=0.0)
     what = " (jonswap waves need their significant_height Hs and peak_period Tp)"
     gamma = t.number("gamma", d.gamma)
@@ -796,7 +812,8 @@ def _waves(t: _Table | None, env: Environment) -> Waves | None:
                                                 "one evaluation per component, body and step; "
                                                 "200 resolve a JONSWAP spectrum")),
                  seed=t.integer("seed", d.seed, minimum=0,
-                                maximum=(2**64 - 1, "seeds are 64-bit")))
+                                maximum=(2**64 - 1, "seeds are 64-bit")),
+                 stretching=stretching)
 
 
 def _dynamics(t: _Table | None) -> DynamicsSettings:
@@ -1146,6 +1163,8 @@ def _environment_to_dict(env: Environment) -> dict:
         out["seabed"] = {"stiffness": float(b.stiffness), "damping": float(b.damping),
                          "friction_axial": float(b.friction_axial),
                          "friction_lateral": float(b.friction_lateral)}
+    if not env.partial_submergence:
+        out["partial_submergence"] = False
     return out
 
 
@@ -1171,6 +1190,8 @@ def _waves_to_dict(w: Waves) -> dict:
         out.update(significant_height=float(w.height), peak_period=float(w.period),
                    gamma=float(w.gamma), direction=_degrees(w.direction),
                    components=int(w.components), seed=int(w.seed))
+    if w.stretching != "none":
+        out["stretching"] = w.stretching
     return out
 
 

@@ -127,6 +127,11 @@ def interface(config: dict) -> list[Var]:
     out("touchdown.arc_length", "m", "Arc length from the top end to the touchdown point "
                                      "(first node in seabed contact); -1 when no node "
                                      "touches the seabed")
+    out("waterline.arc_length", "m", "Arc length from the top end to the first crossing of "
+                                     "the instantaneous water surface going down the line "
+                                     "(the scene's waves, or z = 0 in calm water); -1 when "
+                                     "the line does not cross it (wholly under water, or in "
+                                     "air)")
     out("max_bending_moment", "N.m", "Largest bending moment over all nodes of the line")
     s = config["arc_length"]
     n_last = config["n_bodies"]
