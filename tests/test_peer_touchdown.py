@@ -4,10 +4,11 @@ docs/peer_touchdown.md).
 Data made elsewhere: examples/results/peer_touchdown_study.csv, MoorDyn 400 segments, dtM
 0.2 ms, driven at a 2 ms coupling interval (``conv|base|moordyn|400|0.0002|0.002``). Ours
 runs here: scr_1000m at 200 bodies, dt 0.05 s, planar, 50 s of the 2 m / 10 s heave
-(~15 s). Measured: range +0.7 % (316.6 against 314.3 kN, the rest is MoorDyn's own
-segment convergence: 310.3 kN at 200 segments), mean -0.2 kN, statics -0.1 kN.
-Tolerances: the mean and statics at 10x the measured gap (2 kN); the range at 3 %
-(4x the gap): the issue's 8.6 % (MoorDyn driven at 0.05 s intervals) would fail it.
+(~15 s). Measured (with the wetted loads, waterline 1daf10b): range +0.35 % (315.4
+against 314.3 kN; the rest is MoorDyn's own segment and coupling convergence), mean
++0.1 kN, statics -0.1 kN. Tolerances: the mean and statics at 2 kN (10x the gap measured
+before the wetted loads, 0.2 kN); the range at 3 % (about 10x): the issue's 8.6 %
+(MoorDyn driven at 0.05 s intervals) fails it.
 """
 import csv
 import dataclasses
@@ -53,6 +54,6 @@ def test_touchdown_range_and_mean_agree_with_converged_moordyn(ours):
     assert abs(ours["static_kN"] - md["static_kN"]) < 2.0, (ours, md)
     assert abs(ours["mean_kN"] - md["mean_kN"]) < 2.0, (ours, md)
     assert abs(ours["range_kN"] / md["range_kN"] - 1.0) < 0.03, (ours, md)
-    # and the extremes themselves, not only their difference (measured -2.0 / +0.3 kN)
+    # and the extremes themselves, not only their difference (measured -0.9 / +0.3 kN)
     assert abs(ours["min_kN"] - md["min_kN"]) < 10.0 and abs(ours["max_kN"] - md["max_kN"]) \
         < 10.0, (ours, md)
