@@ -280,13 +280,31 @@ def test_killed_worker_loses_no_case(study_file, baseline, cluster, tmp_path):
     compare(baseline / "results.parquet", out / "results.parquet")
 
 
+# 60 s cases at 24 bodies (at 20, one case fails its Newton: see the xfail below)
+LONG_STUDY = STUDY.replace("duration = 2.0", "duration = 60.0").replace("bodies = 8", "bodies = 24")
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "open bug (issue 11, coarse models must degrade): the tuned riser at 20 bodies, heading "
+    "210 deg, Hs 3 m, Tp 10 s, seed 5 fails its generalized-alpha Newton at t = 21 s; the "
+    "residual 2-cycles (1.1e-3 / 2.3e-2) on the seabed-contact nodes at touchdown, not at "
+    "the waterline; full Newton with 60 iterations converges, 24 bodies converge"))
+def test_coarse_riser_case_in_a_sea_converges(tmp_path):
+    study_file = write_study(tmp_path / "coarse", STUDY.replace(
+        "duration = 2.0", "duration = 60.0").replace("bodies = 8", "bodies = 20").replace(
+        "headings = [150, 180, 210]", "headings = [210]").replace(
+        "hs = [1.0, 3.0]", "hs = [3.0]").replace("tp = [7.0, 10.0]", "tp = [10.0]"))
+    run = run_study(load_study(study_file), tmp_path / "out", scheduler="synchronous",
+                    progress=False)
+    assert run.counts["ok"] == 1, run
+
+
 def test_killed_study_resumes_with_only_the_missing_cases(tmp_path, capsys):
     """The study killed mid-way resumes with only its missing cases. Its cases simulate
-    60 s at 20 bodies, long enough for the kill to land mid-study: the tiny study's 2 s
+    60 s at 24 bodies, long enough for the kill to land mid-study: the tiny study's 2 s
     cases at 8 bodies all finish within one or two part writes with the compiled time
     step (12 cases in ~1 s), before three parts are ever on disk."""
-    study_file = write_study(tmp_path / "long", STUDY.replace(
-        "duration = 2.0", "duration = 60.0").replace("bodies = 8", "bodies = 20"))
+    study_file = write_study(tmp_path / "long", LONG_STUDY)
     baseline = tmp_path / "sync" / "results"
     run = run_study(load_study(study_file), baseline, scheduler="synchronous",
                     progress=False)
