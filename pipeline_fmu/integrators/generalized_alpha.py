@@ -757,36 +757,6 @@ class GeneralizedAlpha(Integrator):
             state.ga_acc = state.acc.copy()
         info = StepInfo(newton_iterations=0, substeps=0)
         reason = ""
-        status = OK
-        # the halvings with the configured Newton first; if every one fails to converge
-        # (a modified Newton that two-cycles on a contact onset, say), once more with the
-        # full Newton and three times the iterations before giving up
-        for rescue in (False, True):
-            if rescue:
-                if status != NO_CONVERGENCE:
-                    break
-                saved = (self.newton, self.max_iterations)
-                self.newton, self.max_iterations = "full", 3 * self.max_iterations
-            try:
-                done = self._halvings(state, dt, top, bottom, info)
-            finally:
-                if rescue:
-                    self.newton, self.max_iterations = saved
-            if isinstance(done, MotionState):
-                return done, info
-            status, reason = done
-        rescued = (f"then full Newton with {3 * self.max_iterations} iterations: "
-                   if status == NO_CONVERGENCE else "")
-        raise StepFailure(
-            f"generalized-alpha: Newton did not converge at t = {state.t:.6g} s with dt = "
-            f"{dt:.3g} s halved {self.max_halvings} times (tolerance {self.tolerance:g}): "
-            f"{rescued}{reason}")
-
-    def _halvings(self, state: MotionState, dt: float, top: EndTarget, bottom: EndTarget,
-                  info: StepInfo) -> MotionState | tuple[int, str]:
-        """The step as 1, 2, 4, ... 2**max_halvings substeps, until one sequence
-        converges: the new state, or the last failure's (status, reason)."""
-        status, reason = OK, ""
         for level in range(self.max_halvings + 1):
             n_sub = 2**level
             h = dt / n_sub
@@ -808,8 +778,11 @@ class GeneralizedAlpha(Integrator):
             if ok:
                 new = st.copy()
                 new.t = state.t + dt
-                return new
-        return status, reason
+                return new, info
+        raise StepFailure(
+            f"generalized-alpha: Newton did not converge at t = {state.t:.6g} s with dt = "
+            f"{dt:.3g} s halved {self.max_halvings} times (tolerance {self.tolerance:g}): "
+            f"{reason}")
 
 
 def _interpolate_target(state: MotionState, target: EndTarget | None, frac: float,
