@@ -20,43 +20,16 @@ from pipeline_fmu.motion import TopMotion
 from pipeline_fmu.scene import load_scene
 from pipeline_fmu.simulation import simulate
 from pipeline_fmu.statics import solve_statics
+from pipeline_fmu.verification import ROD_DIAMETER, ROD_LENGTH, ROD_MASS, vertical_rod
 from pipeline_fmu.stretching import stretched_kinematics
 from pipeline_fmu.waves import regular_wave
 
 ROOT = Path(__file__).resolve().parents[1]
 G, RHO = 9.81, 1025.0
-ROD_L, ROD_D, ROD_M = 20.0, 0.2, 100.0
+ROD_L, ROD_D, ROD_M = ROD_LENGTH, ROD_DIAMETER, ROD_MASS
 ROD_B = RHO * G * math.pi * ROD_D**2 / 4
 
 
-def rod(folder: Path, z_top: float, bodies: int) -> object:
-    path = folder / f"rod_{z_top:.6f}_{bodies}.toml"
-    path.write_text(f"""[scene]
-name = "rod"
-[environment]
-water_depth = 100.0
-[[line.sections]]
-length = {ROD_L!r}
-outer_diameter = {ROD_D!r}
-EA = 1.0e9
-EI = 1.0e5
-GJ = 1.0e5
-mass_per_length = {ROD_M!r}
-drag_tangential = 0.008
-[top]
-type = "pinned"
-position = [0.0, 0.0, {z_top!r}]
-[bottom]
-type = "free"
-position = [0.0, 0.0, {z_top - ROD_L!r}]
-[discretisation]
-bodies = {bodies}
-[statics]
-start = "straight"
-[dynamics]
-time_step = 0.1
-""", encoding="utf-8")
-    return load_scene(path)
 
 
 def rod_statics(folder: Path) -> None:
@@ -64,7 +37,7 @@ def rod_statics(folder: Path) -> None:
     for bodies in (1, 2, 5, 10, 40):
         errs = []
         for z_top in np.linspace(0.5, 19.5, 20):
-            res = solve_statics(rod(folder, float(z_top), bodies))
+            res = solve_statics(vertical_rod(float(z_top), bodies))
             z = res.positions[:, 2]
             s_wl = float(np.interp(0.0, -z, res.arc_length))
             exact = ROD_M * G * ROD_L - ROD_B * (ROD_L - s_wl)
@@ -74,7 +47,7 @@ def rod_statics(folder: Path) -> None:
           "| closed form m g L - b l_wet | largest relative error: "
           + ", ".join(f"{b} bodies {e:.1e}" for b, e in worst.items()) + " |")
     zs = 6.0 + np.arange(-10, 11) * 1e-3  # node 3 of 10 crosses at z_top = 6 m
-    F = np.array([solve_statics(rod(folder, float(z), 10)).reaction_top[2] for z in zs])
+    F = np.array([solve_statics(vertical_rod(float(z), 10)).reaction_top[2] for z in zs])
     steps = np.diff(F) / (ROD_B * 1e-3)
     print(f"| the same, 1 mm steps while a node crosses (10 bodies) | no jump: every step "
           f"b dz | steps / (b dz) in [{steps.min():.7f}, {steps.max():.7f}], largest change "
@@ -93,7 +66,7 @@ def rod_dynamics(folder: Path) -> None:
     motion = TopMotion(time=t, position=pos, attitude=z3, velocity=vel, angular_velocity=z3)
     out = []
     for bodies in (5, 10, 20):
-        res = simulate(rod(folder, 4.0, bodies), motion, T, bodies=bodies)
+        res = simulate(vertical_rod(4.0, bodies), motion, T, bodies=bodies)
         tt = res.time
         ss = tt / T
         a_z = lift * 60 * ss * (1 - ss) * (1 - 2 * ss) / T**2

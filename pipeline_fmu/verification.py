@@ -12,7 +12,7 @@ import numpy as np
 
 from .chain import Configuration, newton_system, static_terms
 from .line import build_line
-from .scene import scene_from_dict
+from .scene import Scene, scene_from_dict
 from .tmm import ChainSystem
 
 
@@ -51,3 +51,28 @@ def taut_beam(ratio: float, bodies: int, ends: tuple[str, str] = ("clamped", "cl
     sn[:, 2] = -L / bodies
     sn[bodies // 4, 1] = 10.0
     return dataclasses.replace(s, rb=np.zeros_like(s.rb), sn=sn)
+
+
+ROD_LENGTH, ROD_DIAMETER, ROD_MASS = 20.0, 0.2, 100.0  # m, m, kg/m
+ROD_DRAG_TANGENTIAL = 0.008  # axial drag coefficient [-] (acts only when the rod moves)
+
+
+def vertical_rod(z_top: float, bodies: int, partial_submergence: bool = True) -> Scene:
+    """The waterline checks' rod: vertical, ROD_LENGTH long, pinned at its top z_top [m]
+    (global, z up, z = 0 the still-water level), free at its bottom, in 100 m of water,
+    straight statics start, dt 0.1 s. ``partial_submergence`` False: every body fully
+    submerged wherever it is."""
+    data = {
+        "scene": {"name": "rod"},
+        "environment": {"water_depth": 100.0, "partial_submergence": partial_submergence},
+        "line": {"sections": [{"length": ROD_LENGTH, "outer_diameter": ROD_DIAMETER,
+                               "EA": 1.0e9, "EI": 1.0e5, "GJ": 1.0e5,
+                               "mass_per_length": ROD_MASS,
+                               "drag_tangential": ROD_DRAG_TANGENTIAL}]},
+        "top": {"type": "pinned", "position": [0.0, 0.0, z_top]},
+        "bottom": {"type": "free", "position": [0.0, 0.0, z_top - ROD_LENGTH]},
+        "discretisation": {"bodies": bodies},
+        "statics": {"start": "straight"},
+        "dynamics": {"time_step": 0.1},
+    }
+    return scene_from_dict(data)

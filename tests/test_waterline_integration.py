@@ -25,6 +25,8 @@ from pipeline_fmu.motion import TopMotion, load_motion, regular_heave
 from pipeline_fmu.scene import Waves, load_scene
 from pipeline_fmu.simulation import simulate
 from pipeline_fmu.statics import solve_statics
+from pipeline_fmu.verification import (ROD_DIAMETER, ROD_DRAG_TANGENTIAL, ROD_LENGTH,
+                                       ROD_MASS, vertical_rod)
 from pipeline_fmu.waterline import (BAND_ABOVE, BAND_BELOW, BAND_IN, NO_WATERLINE,
                                     band_body_loads, body_band, section_wet_fraction,
                                     waterline_scratch)
@@ -185,36 +187,8 @@ def test_a_line_under_water_gives_the_same_bits_with_the_waterline_on_or_off():
 
 # ---------------------------------------------------------------- the rod, in dynamics
 
-ROD_L, ROD_D, ROD_M = 20.0, 0.2, 100.0
+ROD_L, ROD_D, ROD_M = ROD_LENGTH, ROD_DIAMETER, ROD_MASS
 ROD_B = RHO * G * math.pi * ROD_D**2 / 4
-
-
-def rod_scene_text(z_top: float, bodies: int) -> str:
-    return f"""[scene]
-name = "rod_dynamics"
-[environment]
-water_depth = 100.0
-[[line.sections]]
-length = {ROD_L!r}
-outer_diameter = {ROD_D!r}
-EA = 1.0e9
-EI = 1.0e5
-GJ = 1.0e5
-mass_per_length = {ROD_M!r}
-drag_tangential = 0.008
-[top]
-type = "pinned"
-position = [0.0, 0.0, {z_top!r}]
-[bottom]
-type = "free"
-position = [0.0, 0.0, {z_top - ROD_L!r}]
-[discretisation]
-bodies = {bodies}
-[statics]
-start = "straight"
-[dynamics]
-time_step = 0.1
-"""
 
 
 def lift_shape(t: np.ndarray, T: float):
@@ -249,9 +223,7 @@ def test_rod_lifted_through_the_surface_follows_the_immersed_length(tmp_path, bo
     smooth; a 4 m, 2 m or 1 m node spacing crosses 2.5, 5 or 10 nodes). The closed form
     includes the tangential drag of the axial motion on the wetted length,
     0.5 rho Cdt pi D v^2 l_wet (MoorDyn's convention, 0.36 N at most)."""
-    path = tmp_path / f"rod_{bodies}.toml"
-    path.write_text(rod_scene_text(4.0, bodies), encoding="utf-8")
-    sc = load_scene(path)
+    sc = vertical_rod(4.0, bodies)
     T = 200.0
     motion = lift_motion(4.0, 10.0, T)
     res = simulate(sc, motion, T, bodies=bodies)
@@ -263,7 +235,7 @@ def test_rod_lifted_through_the_surface_follows_the_immersed_length(tmp_path, bo
     stretch = (z_top - z_bot) / ROD_L  # the rod's stretch (1 + T/EA), ~1 + 2e-5
     l_wet = np.clip(-z_bot / stretch, 0.0, ROD_L)
     v_z = 10.0 * lift_shape(t, T)[1]
-    ct = 0.5 * RHO * 0.008 * math.pi * ROD_D
+    ct = 0.5 * RHO * ROD_DRAG_TANGENTIAL * math.pi * ROD_D
     exact = (ROD_M * G * ROD_L - ROD_B * l_wet + ROD_M * ROD_L * a_z
              + ct * v_z * np.abs(v_z) * l_wet * stretch)
     err = res.top_force[:, 2] - (-exact)

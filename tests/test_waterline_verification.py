@@ -18,45 +18,20 @@ import pytest
 from pipeline_fmu.catenary_two_weights import solve_two_weight_catenary
 from pipeline_fmu.scene import load_scene
 from pipeline_fmu.statics import solve_statics
+from pipeline_fmu.verification import ROD_DIAMETER, ROD_LENGTH, ROD_MASS, vertical_rod
 
 G = 9.81
 RHO = 1025.0
 MODELS = Path(__file__).resolve().parents[1] / "models"
 
 # ---------------------------------------------------------------------- a vertical rod
-ROD_L, ROD_D, ROD_M = 20.0, 0.2, 100.0  # m, m, kg/m
+ROD_L, ROD_D, ROD_M = ROD_LENGTH, ROD_DIAMETER, ROD_MASS  # m, m, kg/m
 ROD_B = RHO * G * math.pi * ROD_D**2 / 4  # buoyancy per wetted length [N/m]
 
 
 def rod_scene(tmp_path, z_top: float, bodies: int, partial: bool = True):
-    """A vertical rod held (pinned) at its top z_top [m], free at its bottom, 20 m long
-    (``partial`` False: every body fully submerged wherever it is)."""
-    text = f"""[scene]
-name = "rod"
-[environment]
-water_depth = 100.0
-partial_submergence = {str(partial).lower()}
-[[line.sections]]
-length = {ROD_L!r}
-outer_diameter = {ROD_D!r}
-EA = 1.0e9
-EI = 1.0e5
-GJ = 1.0e5
-mass_per_length = {ROD_M!r}
-[top]
-type = "pinned"
-position = [0.0, 0.0, {z_top!r}]
-[bottom]
-type = "free"
-position = [0.0, 0.0, {z_top - ROD_L!r}]
-[discretisation]
-bodies = {bodies}
-[statics]
-start = "straight"
-"""
-    path = tmp_path / f"rod_{z_top:.6f}_{bodies}_{partial}.toml"
-    path.write_text(text, encoding="utf-8")
-    return load_scene(path)
+    """The vertical rod (pipeline_fmu.verification.vertical_rod) pinned at z_top [m]."""
+    return vertical_rod(z_top, bodies, partial_submergence=partial)
 
 
 def rod_top_force(z_top: float) -> float:
